@@ -1,0 +1,25 @@
+"""Resource limits on input, so a hostile or broken spec cannot exhaust memory or hang the compiler.
+
+Documented in specs/LANGUAGE.md ("Limits"); each breach is a diagnostic (GH008), never a crash.
+"""
+
+MAX_SOURCE_BYTES = 4 * 1024 * 1024
+"""Largest accepted spec file (4 MiB; a 5,000-line spec is about 200 KiB)."""
+
+MAX_NESTING = 64
+"""Deepest nesting of (), [] and {} in one file."""
+
+MAX_TREE_DEPTH = 400
+"""Deepest syntax tree (a chain of 400 binary operators in one expression)."""
+
+MAX_SYNTAX_ERRORS = 25
+"""Parsing stops reporting after this many syntax errors in one file."""
+
+MAX_IMPORT_DEPTH = 16
+"""Longest chain of imports."""
+
+MAX_OBJECTS = 256
+MAX_SKILLS = 512
+MAX_TERMS_PER_SKILL = 64
+MAX_EXPRESSION_NODES = 20_000
+"""Counted over one whole program after imports."""

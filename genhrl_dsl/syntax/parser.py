@@ -1,0 +1,405 @@
+"""Source text -> `ast.Module`, with error recovery and input limits.
+
+`parse(source)` never raises for a user's mistake: it returns the tree it could build (or None)
+with a list of diagnostics. Recovery follows the LALR interactive parser: at an unexpected token
+we report exactly what the parser state accepts, then try to insert one closing token (`;`, `}`,
+`]`, `)`) that lets the token continue, else drop the token. Errors after the first one in the
+same statement are suppressed, so one slip gives one diagnostic.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from lark import Token, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+
+from genhrl_dsl.diagnostics import Applicability, Diagnostic, Edit, Fix, Label, SourceFile, Span
+from genhrl_dsl.syntax import codes, limits
+from genhrl_dsl.syntax.ast import Comment, Module
+from genhrl_dsl.syntax.build import TreeBuilder, tree_depth_exceeds
+from genhrl_dsl.syntax.grammar import parser
+from genhrl_dsl.syntax.tokens import UNITS, describe_expected
+
+CLOSERS = ("SEMICOLON", "RBRACE", "RSQB", "RPAR")
+CLOSER_TEXT = {"SEMICOLON": ";", "RBRACE": "}", "RSQB": "]", "RPAR": ")"}
+
+
+@dataclass(frozen=True)
+class ParseResult:
+    source: SourceFile
+    module: Module | None
+    comments: tuple[Comment, ...]
+    diagnostics: tuple[Diagnostic, ...]
+
+    @property
+    def ok(self) -> bool:
+        return self.module is not None and not self.diagnostics
+
+
+def decode(name: str, data: bytes) -> tuple[SourceFile | None, list[Diagnostic]]:
+    """Bytes -> SourceFile, refusing binary, oversized and non-UTF-8 input with a diagnostic."""
+    empty = SourceFile(name, "")
+    if len(data) > limits.MAX_SOURCE_BYTES:
+        return None, [
+            codes.LIMIT_EXCEEDED.at(
+                empty.span(0, 0),
+                f"file is {len(data):,} bytes; the limit is {limits.MAX_SOURCE_BYTES:,}",
+                help="split the spec with `import` or check that this is the right file",
+            )
+        ]
+    if b"\x00" in data:
+        offset = data.index(b"\x00")
+        return None, [
+            codes.INVALID_ENCODING.at(
+                empty.span(0, 0),
+                f"this looks like a binary file (NUL byte at offset {offset})",
+                help=".genhrl specs are UTF-8 text",
+            )
+        ]
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        prefix = data[: error.start].decode("utf-8", errors="replace")
+        source = SourceFile(name, prefix)
+        return None, [
+            codes.INVALID_ENCODING.at(
+                source.span(len(prefix), len(prefix)),
+                f"invalid UTF-8 byte 0x{data[error.start]:02x} at offset {error.start}",
+                help=".genhrl specs are UTF-8 text",
+            )
+        ]
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    return SourceFile(name, text), []
+
+
+def parse_bytes(name: str, data: bytes) -> ParseResult:
+    source, problems = decode(name, data)
+    if source is None:
+        return ParseResult(SourceFile(name, ""), None, (), tuple(problems))
+    return parse(source)
+
+
+def parse_text(text: str, name: str = "<input>") -> ParseResult:
+    return parse(SourceFile(name, text))
+
+
+def parse(source: SourceFile) -> ParseResult:
+    nesting = _nesting_problem(source)
+    if nesting is not None:
+        return ParseResult(source, None, (), (nesting,))
+    comments = scan_comments(source)
+    recovery = _Recovery(source)
+    try:
+        tree = parser().parse(source.text, on_error=recovery.on_error)
+    except UnexpectedInput as error:
+        recovery.record(error)
+        tree = None
+    diagnostics = list(recovery.diagnostics)
+    if tree is None:
+        return ParseResult(source, None, comments, tuple(diagnostics))
+    if tree_depth_exceeds(tree, limits.MAX_TREE_DEPTH):
+        diagnostics.append(
+            codes.LIMIT_EXCEEDED.at(
+                source.span(0, 0),
+                f"an expression is nested more than {limits.MAX_TREE_DEPTH} operators deep",
+                help="split it with `let` bindings",
+            )
+        )
+        return ParseResult(source, None, comments, tuple(diagnostics))
+    builder = TreeBuilder(source)
+    module = builder.module(tree)
+    diagnostics.extend(builder.diagnostics)
+    if not diagnostics or module.header is not None:
+        diagnostics.extend(_header_problems(source, module))
+    return ParseResult(source, module, comments, tuple(diagnostics))
+
+
+_COMMENT_OR_STRING = re.compile(r'"[^"\n]*"?|//[^\n]*')
+
+
+def scan_comments(source: SourceFile) -> tuple[Comment, ...]:
+    """The `//` comments of a file. Only strings can hide a `//`, and they cannot span lines."""
+    return tuple(
+        Comment(span=source.span(match.start(), match.end()), text=match.group())
+        for match in _COMMENT_OR_STRING.finditer(source.text)
+        if match.group().startswith("//")
+    )
+
+
+def _header_problems(source: SourceFile, module: Module) -> list[Diagnostic]:
+    header = module.header
+    if header is None:
+        return []
+    from genhrl_dsl.syntax.grammar import LANGUAGE_VERSION
+
+    if header.version != LANGUAGE_VERSION:
+        return [
+            codes.UNSUPPORTED_VERSION.at(
+                header.span,
+                f"language version {header.version} is not supported by this genhrlc",
+                help=f"this compiler reads `genhrl {LANGUAGE_VERSION};`",
+            )
+        ]
+    return []
+
+
+def _nesting_problem(source: SourceFile) -> Diagnostic | None:
+    """Reject pathological bracket nesting before the parser or any recursive pass sees it."""
+    depth = 0
+    in_comment = in_string = False
+    text = source.text
+    for index, char in enumerate(text):
+        if in_comment:
+            in_comment = char != "\n"
+        elif in_string:
+            in_string = char not in '"\n'
+        elif char == "/" and text.startswith("//", index):
+            in_comment = True
+        elif char == '"':
+            in_string = True
+        elif char in "([{":
+            depth += 1
+            if depth > limits.MAX_NESTING:
+                return codes.LIMIT_EXCEEDED.at(
+                    source.span(index, index + 1),
+                    f"brackets are nested more than {limits.MAX_NESTING} deep",
+                    help="split the expression with `let` bindings",
+                )
+        elif char in ")]}":
+            depth = max(0, depth - 1)
+    return None
+
+
+@dataclass
+class _Recovery:
+    source: SourceFile
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+    suppress_until: int = -1
+    errors: int = 0
+
+    def on_error(self, error: UnexpectedInput) -> bool:
+        inserted = None
+        if isinstance(error, UnexpectedToken) and error.token.type != "$END":
+            inserted = self._insertable_closer(error)
+        self.record(error, inserted)
+        if self.errors >= limits.MAX_SYNTAX_ERRORS:
+            return False
+        if isinstance(error, UnexpectedToken):
+            state = error.interactive_parser
+            if error.token.type == "$END":
+                return self._close_everything(state)
+            if inserted is not None:
+                state.feed_token(self._synthetic(inserted, error.token.start_pos))
+                state.feed_token(error.token)
+        return True
+
+    def record(self, error: UnexpectedInput, inserted: str | None = None) -> None:
+        position = _error_position(error, self.source)
+        self.errors += 1
+        if position <= self.suppress_until:
+            return
+        self.diagnostics.append(self._diagnose(error, position, inserted))
+        self.suppress_until = _next_sync(self.source.text, position)
+
+    @staticmethod
+    def _insertable_closer(error: UnexpectedToken) -> str | None:
+        """The one closing token whose insertion lets the unexpected token be read, if any."""
+        state = error.interactive_parser
+        accepted = state.accepts()
+        for closer in CLOSERS:
+            if closer not in accepted:
+                continue
+            trial = state.copy()
+            trial.feed_token(Token(closer, CLOSER_TEXT[closer]))
+            if error.token.type in trial.accepts():
+                return closer
+        return None
+
+    def _close_everything(self, state) -> bool:
+        """At end of file, close what is open so the tree built so far survives."""
+        for _ in range(limits.MAX_NESTING + 8):
+            accepted = state.accepts()
+            if "$END" in accepted:
+                return True
+            closer = next((c for c in CLOSERS if c in accepted), None)
+            if closer is None:
+                return False
+            state.feed_token(self._synthetic(closer, len(self.source.text)))
+        return False
+
+    def _synthetic(self, terminal: str, offset: int) -> Token:
+        """A token the recovery inserts, placed (empty) at `offset` so spans stay valid."""
+        line, column = self.source.position(offset)
+        return Token(
+            terminal,
+            CLOSER_TEXT[terminal],
+            start_pos=offset,
+            line=line,
+            column=column,
+            end_line=line,
+            end_column=column,
+            end_pos=offset,
+        )
+
+    def _diagnose(self, error: UnexpectedInput, position: int, inserted: str | None) -> Diagnostic:
+        if isinstance(error, UnexpectedCharacters):
+            char = self.source.text[position : position + 1]
+            return codes.UNEXPECTED_CHARACTER.at(
+                self.source.span(position, position + 1),
+                f"unexpected character {char!r}",
+                help=_expected_help(error.allowed),
+            )
+        assert isinstance(error, UnexpectedToken)
+        token = error.token
+        accepted = error.interactive_parser.accepts() if error.interactive_parser else error.expected
+        if token.type == "$END":
+            return self._unexpected_end(error, accepted)
+        span = self.source.span(token.start_pos, token.end_pos)
+        unit_problem = self._unknown_unit(error, token, span)
+        if unit_problem is not None:
+            return unit_problem
+        if token.start_pos == _first_token_offset(self.source.text) and token.type != "GENHRL":
+            return codes.MISSING_HEADER.at(
+                span,
+                "a spec must start with its language version",
+                help="begin the file with `genhrl 0.1;`",
+                fix=Fix(
+                    message="insert `genhrl 0.1;`",
+                    edits=(Edit(span=self.source.span(0, 0), replacement="genhrl 0.1;\n"),),
+                    applicability=Applicability.SAFE,
+                ),
+            )
+        if inserted is not None:
+            text = CLOSER_TEXT[inserted]
+            before = self._previous_end(error)
+            at = self.source.span(before, before)
+            return codes.UNEXPECTED_TOKEN.at(
+                at,
+                f"missing {text!r} before {_describe_token(token)}",
+                labels=(Label(span=span, message=f"{text!r} expected before this"),),
+                help=_expected_help(accepted),
+                fix=Fix(
+                    message=f"insert {text!r}",
+                    edits=(Edit(span=at, replacement=text),),
+                    applicability=Applicability.SAFE,
+                ),
+            )
+        return codes.UNEXPECTED_TOKEN.at(
+            span,
+            f"unexpected {_describe_token(token)}",
+            help=_expected_help(accepted),
+        )
+
+    def _unexpected_end(self, error: UnexpectedToken, accepted) -> Diagnostic:
+        end = len(self.source.text)
+        labels: tuple[Label, ...] = ()
+        opener = _innermost_open_brace(error.interactive_parser)
+        if opener is not None:
+            labels = (Label(span=self.source.span(opener.start_pos, opener.end_pos), message="this block is not closed"),)
+        return codes.UNEXPECTED_EOF.at(
+            self.source.span(end, end),
+            "unexpected end of file",
+            labels=labels,
+            help=_expected_help(accepted),
+        )
+
+    def _previous_end(self, error: UnexpectedToken) -> int:
+        """Where the last token the parser accepted ends (the place a missing ';' belongs)."""
+        stack = error.interactive_parser.parser_state.value_stack
+        for value in reversed(stack):
+            end = value.end_pos if isinstance(value, Token) else getattr(value.meta, "end_pos", None)
+            if end is not None:
+                return end
+        return error.token.start_pos
+
+    def _unknown_unit(self, error: UnexpectedToken, token: Token, span: Span) -> Diagnostic | None:
+        """`0.5 sec` lexes as `0.5 s` + `ec`: report the whole word as an unknown unit."""
+        if token.type != "NAME" or error.interactive_parser is None:
+            return None
+        stack = error.interactive_parser.parser_state.value_stack
+        if not stack:
+            return None
+        previous = stack[-1]
+        units = set(UNITS)
+        if isinstance(previous, Token):
+            kind = "unit" if str(previous) in units else previous.type
+            start_of_previous, end = previous.start_pos, previous.end_pos
+        else:
+            kind = previous.data
+            start_of_previous, end = previous.meta.start_pos, previous.meta.end_pos
+        if kind not in ("NUMBER", "unit", "RSQB", "number", "vector"):
+            return None
+        start = token.start_pos
+        if kind == "unit" and end == token.start_pos:
+            start = start_of_previous
+        word = self.source.text[start : token.end_pos]
+        return codes.UNKNOWN_UNIT.at(
+            self.source.span(start, token.end_pos),
+            f"unknown unit {word!r} (or a missing operator)",
+            help="units: " + ", ".join(UNITS),
+        )
+
+
+def _first_token_offset(text: str) -> int:
+    """Offset of the first character that is not whitespace or inside a comment."""
+    index = 0
+    while index < len(text):
+        if text[index].isspace():
+            index += 1
+        elif text.startswith("//", index):
+            newline = text.find("\n", index)
+            index = len(text) if newline < 0 else newline
+        else:
+            break
+    return index
+
+
+def _error_position(error: UnexpectedInput, source: SourceFile) -> int:
+    if isinstance(error, UnexpectedToken) and error.token.type == "$END":
+        return len(source.text)
+    position = getattr(error, "pos_in_stream", None)
+    if position is None and isinstance(error, UnexpectedToken):
+        position = error.token.start_pos
+    return position if position is not None else len(source.text)
+
+
+def _next_sync(text: str, position: int) -> int:
+    candidates = [i for i in (text.find(";", position), text.find("}", position)) if i >= 0]
+    return min(candidates) if candidates else len(text)
+
+
+def _innermost_open_brace(state) -> Token | None:
+    if state is None:
+        return None
+    depth = 0
+    for value in reversed(state.parser_state.value_stack):
+        if isinstance(value, Token):
+            if value.type == "RBRACE":
+                depth += 1
+            elif value.type == "LBRACE":
+                if depth == 0:
+                    return value
+                depth -= 1
+    return None
+
+
+def _describe_token(token: Token) -> str:
+    if token.type == "NAME":
+        return f"name {str(token)!r}"
+    if token.type == "NUMBER":
+        return f"number {str(token)!r}"
+    if token.type == "STRING":
+        return f"string {str(token)}"
+    return repr(str(token))
+
+
+def _expected_help(accepted) -> str | None:
+    described = describe_expected(accepted or ())
+    if not described:
+        return None
+    if len(described) == 1:
+        return f"expected {described[0]}"
+    return "expected one of: " + ", ".join(described)
