@@ -58,14 +58,19 @@ class RobotScope:
     """member name -> (kind, MJCF name) for bodies, sites, joints and aliases."""
     suggestions: Callable[[str], list[str]]
     collision_bodies: frozenset[str]
-    site_bodies: dict[str, str]
+    slide_joints: frozenset[str]
+    """Joints whose position is a length (m), not an angle."""
+    actuated_joints: frozenset[str]
 
 
 @dataclass
 class Scope:
     robot: RobotScope | None
     objects: dict[str, ObjectGeometry]
-    lets: dict[str, ir.Expr]
+    broken_objects: set[str]
+    """Declared objects whose declaration has an error: uses of them are not reported again."""
+    lets: dict[str, "Lowered | None"]
+    """None for a `let` whose value had an error (already reported)."""
 
 
 Lowered = ir.Expr | Entity
@@ -195,6 +200,8 @@ class ExpressionLowerer:
             return Entity("robot", name, node.span)
         if name in self.scope.objects:
             return Entity("object", name, node.span)
+        if name in self.scope.broken_objects:
+            return None
         if name == "floor":
             return Entity("floor", name, node.span)
         if name in BUILTINS:
@@ -263,7 +270,9 @@ class ExpressionLowerer:
             quantity = {"pos": "site_pos", "vel": "site_vel"}[attribute]
             return ir.State(quantity=quantity, target=base.name, type=_PART_TYPES[attribute], span=span)
         if base.kind == "joint" and attribute in JOINT_ATTRIBUTES:
-            return ir.State(quantity=f"joint_{attribute}", target=base.name, type=scalar(ANGLE if attribute == "pos" else ANGULAR_VELOCITY), span=span)
+            slide = base.name in self.scope.robot.slide_joints
+            dim = (LENGTH if slide else ANGLE) if attribute == "pos" else (VELOCITY if slide else ANGULAR_VELOCITY)
+            return ir.State(quantity=f"joint_{attribute}", target=base.name, type=scalar(dim), span=span)
         if base.kind == "object" and attribute in OBJECT_ATTRIBUTES:
             return self._object_attribute(self.scope.objects[base.name], attribute, span, node.name.span)
         options = {"body": PART_ATTRIBUTES, "site": SITE_ATTRIBUTES, "joint": JOINT_ATTRIBUTES, "object": OBJECT_ATTRIBUTES, "floor": ()}[base.kind]
@@ -275,10 +284,11 @@ class ExpressionLowerer:
         assert robot is not None
         if attribute in ("pos", "vel", "up"):
             return ir.State(quantity=f"body_{attribute}", target=robot.root_body, type=_PART_TYPES[attribute], span=span)
+        slides = robot.n_joints > 0 and robot.slide_joints >= robot.actuated_joints
         types = {
             "action": vector(robot.nu),
-            "joint_pos": vector(robot.n_joints, ANGLE),
-            "joint_vel": vector(robot.n_joints, ANGULAR_VELOCITY),
+            "joint_pos": vector(robot.n_joints, LENGTH if slides else ANGLE),
+            "joint_vel": vector(robot.n_joints, VELOCITY if slides else ANGULAR_VELOCITY),
             "com": vec3(LENGTH),
             "com_vel": vec3(VELOCITY),
         }

@@ -96,7 +96,7 @@ class ProgramBuilder:
         self.root = root
         self.diagnostics: list[Diagnostic] = []
         self.context = ProgramContext(modules)
-        self.scope = Scope(robot=None, objects={}, lets={})
+        self.scope = Scope(robot=None, objects={}, broken_objects=set(), lets={})
         self.lowerer = ExpressionLowerer(self.scope, self.diagnostics)
         self.ctrl_dt = DEFAULT_CTRL_DT
 
@@ -161,9 +161,10 @@ class ProgramBuilder:
             nu=tables.nu,
             n_joints=len(actuated),
             resolve=resolve,
-            suggestions=lambda name: difflib.get_close_matches(name, list(aliases), n=3) or suggest(tables, name),
+            suggestions=lambda name: suggest(tables, name, extra=aliases),
             collision_bodies=collision,
-            site_bodies={name: site.body for name, site in tables.sites.items()},
+            slide_joints=frozenset(name for name, joint in tables.joints.items() if joint.kind == "slide"),
+            actuated_joints=frozenset(actuated),
         )
         fields = _fields(self.lowerer, decl.fields, ("ctrl_dt", "action_scale", "keyframe", "keyframe_noise"), f"robot `{decl.name.name}`")
         ctrl_dt = DEFAULT_CTRL_DT
@@ -261,10 +262,12 @@ class ProgramBuilder:
                     self.diagnostics.append(LIMIT_EXCEEDED.at(decl.span, f"more than {limits.MAX_OBJECTS} objects"))
                     break
                 lowered = self._object(decl)
-                if lowered is not None:
-                    self.context.object_decls[decl.name.name] = decl
-                    objects.append(lowered)
-                    self.scope.objects[decl.name.name] = ObjectGeometry(lowered)
+                self.context.object_decls[decl.name.name] = decl
+                if lowered is None:
+                    self.scope.broken_objects.add(decl.name.name)
+                    continue
+                objects.append(lowered)
+                self.scope.objects[decl.name.name] = ObjectGeometry(lowered)
         return ir.Scene(name=name, objects=tuple(objects))
 
     def _object(self, decl: ast.ObjectDecl) -> ir.SceneObject | None:
@@ -452,9 +455,8 @@ class ProgramBuilder:
             if clash:
                 self.diagnostics.append(codes.DUPLICATE_DEFINITION.at(stmt.name.span, f"`let {stmt.name.name}` shadows an existing name"))
                 continue
-            lowered = self.lowerer.any(stmt.value)
-            if lowered is not None:
-                self.scope.lets[stmt.name.name] = lowered
+            # A `let` that fails to lower stays bound (to None), so its uses do not report it again.
+            self.scope.lets[stmt.name.name] = self.lowerer.any(stmt.value)
         success = None
         for stmt in _statements(decl, ast.Success)[:1]:
             success = self.predicate("success", stmt.predicate, stmt.dwell, stmt.span)
@@ -479,6 +481,8 @@ class ProgramBuilder:
         observe: list[str] = []
         for stmt in _statements(decl, ast.Observe)[:1]:
             for item in stmt.names:
+                if item.name in self.scope.broken_objects:
+                    continue
                 if item.name not in self.scope.objects:
                     self.lowerer._unknown(codes.UNKNOWN_NAME, item.span, f"unknown object `{item.name}`", item.name, list(self.scope.objects))
                 else:

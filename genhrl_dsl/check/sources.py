@@ -40,11 +40,16 @@ def display_name(path: Path) -> str:
 
 
 def read_spec(path: Path) -> tuple[bytes | None, str | None]:
-    """The bytes of a spec file, or a one-line reason it cannot be read."""
+    """The bytes of a spec file, or a one-line reason it cannot be read.
+
+    Reads at most one byte past the size limit, so a huge file or `/dev/zero` costs nothing and
+    the parser still sees that the limit is exceeded.
+    """
     try:
         if path.is_dir():
             return None, f"{path} is a directory, not a spec file"
-        return path.read_bytes(), None
+        with path.open("rb") as handle:
+            return handle.read(limits.MAX_SOURCE_BYTES + 1), None
     except FileNotFoundError:
         return None, f"{path}: no such file"
     except PermissionError:

@@ -21,12 +21,12 @@ import hashlib
 import importlib.metadata
 import os
 import re
-import tempfile
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Iterable, Literal
 
 from pydantic import BaseModel, ConfigDict
 
+from genhrl_dsl.atomic import write_atomic
 from genhrl_dsl.robots.binding import MemberKind, RobotBinding
 from genhrl_dsl.robots.resolve import RobotResolutionError, read_mjcf, resolve_mjcf
 
@@ -126,7 +126,10 @@ def load_tables(
     except (OSError, ValueError):
         pass
     tables = compute_tables(binding, path, source_sha)
-    _write_atomic(cache_file, tables.model_dump_json(indent=1))
+    try:
+        write_atomic(cache_file, tables.model_dump_json(indent=1))
+    except OSError:
+        pass  # an unwritable cache only costs the next run the compile
     return tables
 
 
@@ -254,10 +257,20 @@ def find_name(tables: RobotTables, name: str) -> tuple[MemberKind, str] | None:
     return None
 
 
-def suggest(tables: RobotTables, name: str) -> list[str]:
-    """Up to three known member names close to `name`, best first, for did-you-mean hints."""
-    known = [*tables.aliases, *tables.bodies, *tables.sites, *tables.joints]
-    return difflib.get_close_matches(name, list(dict.fromkeys(known)), n=3)
+def suggest(tables: RobotTables, name: str, extra: Iterable[str] = ()) -> list[str]:
+    """Up to three known member names close to `name`, best first, for did-you-mean hints.
+
+    MJCF names are long (`left_ankle_roll_link`), and people type their start (`left_ankle`), so
+    a name that starts with what was typed ranks above a short name that merely looks alike.
+    """
+    known = list(dict.fromkeys([*extra, *tables.aliases, *tables.bodies, *tables.sites, *tables.joints]))
+
+    def score(candidate: str) -> float:
+        ratio = difflib.SequenceMatcher(None, name, candidate).ratio()
+        return max(ratio, 0.9) if candidate.startswith(name) and len(name) >= 3 else ratio
+
+    ranked = sorted(((score(c), order, c) for order, c in enumerate(known)), key=lambda item: (-item[0], item[1]))
+    return [candidate for value, _, candidate in ranked[:3] if value >= 0.6]
 
 
 def _name(view, prefix: str, index: int) -> str:
@@ -278,21 +291,3 @@ def _mujoco_version() -> str:
         return importlib.metadata.version("mujoco")
     except importlib.metadata.PackageNotFoundError:
         return "none"
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    """Write `text` to `path` so that readers see the old file or the new one, never a torn one.
-
-    An unwritable cache is not an error: it only costs the next run the compile.
-    """
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    except OSError:
-        return
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except OSError:
-        Path(tmp).unlink(missing_ok=True)

@@ -2,7 +2,7 @@
 
 A hand-written builder rather than lark's Transformer: it dispatches on the rule name, turns
 literal problems (a number that overflows) into diagnostics instead of exceptions, and is only
-ever called on trees whose depth `tree_depth_exceeds` has bounded.
+ever called on trees whose depth `too_deep_expression` has bounded.
 """
 
 from __future__ import annotations
@@ -16,15 +16,25 @@ from genhrl_dsl.diagnostics import Diagnostic, SourceFile, Span
 from genhrl_dsl.syntax import ast, codes
 
 
-def tree_depth_exceeds(tree: Tree, limit: int) -> bool:
-    """Iterative depth check, so a 10,000-term expression cannot overflow the Python stack."""
-    stack: list[tuple[Tree, int]] = [(tree, 1)]
+EXPRESSION_RULES = frozenset(
+    {"number", "vector", "name", "member", "call", "true", "false", "unary", "not_op", "binary", "and_op", "or_op", "compare"}
+)
+
+
+def too_deep_expression(tree: Tree, limit: int) -> Tree | None:
+    """The outermost expression holding a node deeper than `limit`, if any (else that node).
+
+    Iterative, so a 10,000-term expression cannot overflow the Python stack.
+    """
+    stack: list[tuple[Tree, int, Tree | None]] = [(tree, 1, None)]
     while stack:
-        node, depth = stack.pop()
+        node, depth, outer = stack.pop()
+        if outer is None and node.data in EXPRESSION_RULES:
+            outer = node
         if depth > limit:
-            return True
-        stack.extend((child, depth + 1) for child in node.children if isinstance(child, Tree))
-    return False
+            return outer if outer is not None else node
+        stack.extend((child, depth + 1, outer) for child in node.children if isinstance(child, Tree))
+    return None
 
 
 class TreeBuilder:

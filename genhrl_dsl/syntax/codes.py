@@ -12,21 +12,23 @@ UNEXPECTED_TOKEN = define_code(
     """
 ## What it does
 Reports a token the grammar does not allow at this point, with the exact set of tokens the
-parser would accept there (taken from the LALR parser state, not guessed).
+parser would accept there (taken from the LALR parser state, not guessed). A missing `;`, `}`,
+`]` or `)` is reported where it belongs, with a safe fix that inserts it; a keyword glued to a
+word (`timeouts 10 s`) is reported as an unknown word.
 
 ## Why is this bad
-The file cannot be read as a spec. After reporting, the parser recovers (it inserts a missing
-`;` or `}` when that lets it continue, otherwise it skips the token) so later errors in the
-file are reported in the same run.
+The file is not a spec: nothing after parsing (name resolution, the analyses, compiling,
+training) runs until it parses. The parser recovers (it inserts the missing closer, or skips the
+token) so that every other slip in the file is reported in the same run.
 
 ## Example
 ```
-skill walk level 0 { timeout 10 s }   // `;` missing
+timeout 10 s     // the `;` is missing
 ```
 
 ## Use instead
 ```
-skill walk level 0 { timeout 10 s; }
+timeout 10 s;
 ```
 """,
     category=_SYNTAX,
@@ -39,17 +41,22 @@ UNEXPECTED_CHARACTER = define_code(
     "A character that starts no token of the language.",
     """
 ## What it does
-Reports a character that no token of the language can start with, such as `@`, `$` or a
-typographic quote.
+Reports a character that no token of the language can start with, such as `@`, `$`, `&` (from
+`&&`), a typographic quote, or a `"` that opens a string not closed on the same line.
+
+## Why is this bad
+The file is not a spec, so nothing is checked, compiled or trained. Such characters usually
+come from another language (`&&` for `and`, `@` for a dwell) and the intended operator is not
+guessed.
 
 ## Example
 ```
-success g1.pelvis.pos.x > 2 m @ 1 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m && g1.pelvis.pos.z > 0.6 m for 1 s;
 ```
 
 ## Use instead
 ```
-success g1.pelvis.pos.x > 2 m for 1 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m for 1 s;
 ```
 """,
     category=_SYNTAX,
@@ -62,17 +69,29 @@ UNEXPECTED_EOF = define_code(
     "The file ends inside a block or statement.",
     """
 ## What it does
-Reports a file that ends before a block (`{ ... }`) or statement is complete, and points at the
-block that was left open.
+Reports a file that ends before a block (`{ ... }`) or statement is complete, at the end of the
+file, with a label on the innermost `{` that was left open.
+
+## Why is this bad
+The file is not a spec: nothing is checked, compiled or trained. A truncated file (an editor
+or a language model cut off mid-output) must not pass as a shorter, valid task.
 
 ## Example
 ```
-skill walk level 0 {
-  timeout 10 s;
+genhrl 0.1;
+
+robot g1 : unitree_g1 {
+  ctrl_dt 0.02 s;
 ```
 
 ## Use instead
-Close every block with `}`.
+```
+genhrl 0.1;
+
+robot g1 : unitree_g1 {
+  ctrl_dt 0.02 s;
+}
+```
 """,
     category=_SYNTAX,
 )
@@ -84,18 +103,24 @@ MISSING_HEADER = define_code(
     "The file does not start with `genhrl <version>;`.",
     """
 ## What it does
-Every spec starts with the language version it is written in, so that a later compiler can
-read old specs or refuse them clearly.
+Reports a file whose first token is not the version header `genhrl 0.1;`, with a safe fix that
+inserts it. The parser then reads the file as if it had the header, so its other errors show.
+
+## Why is this bad
+The header says which language the file is written in, so that a later compiler can read old
+specs or refuse them clearly instead of giving their words a new meaning. Without it the file
+is refused and nothing is checked or trained.
 
 ## Example
 ```
-skill walk level 0 { timeout 10 s; }
+robot g1 : unitree_g1 { ctrl_dt 0.02 s; }   // the first line of the file
 ```
 
 ## Use instead
 ```
 genhrl 0.1;
-skill walk level 0 { timeout 10 s; }
+
+robot g1 : unitree_g1 { ctrl_dt 0.02 s; }
 ```
 """,
     category=_SYNTAX,
@@ -108,11 +133,26 @@ UNSUPPORTED_VERSION = define_code(
     "The version header names a language version this compiler does not read.",
     """
 ## What it does
-Reports `genhrl X;` where X is not the language version of this compiler (0.1).
+Reports a version header `genhrl X;` where X is not the language version this compiler reads
+(0.1).
+
+## Why is this bad
+Another version may give the same words other meanings (units, defaults, the semantics of
+`for`): reading it as 0.1 could train a different task than the one written. The file is
+refused, and nothing is checked or trained.
+
+## Example
+```
+genhrl 2.0;
+
+robot g1 : unitree_g1 { ctrl_dt 0.02 s; }
+```
 
 ## Use instead
 ```
 genhrl 0.1;
+
+robot g1 : unitree_g1 { ctrl_dt 0.02 s; }
 ```
 """,
     category=_SYNTAX,
@@ -129,8 +169,22 @@ Refuses input beyond the documented limits (file size 4 MiB, bracket nesting 64,
 depth 400, 256 objects, 512 skills, 64 reward terms a skill, 20,000 expression nodes,
 import chains of 16), so a broken or hostile spec cannot exhaust memory or hang the compiler.
 
+## Why is this bad
+A spec may come from a language model or another untrusted source: without limits, one file
+could make the checker or the compiler run out of memory or recurse without end. The input is
+refused, and nothing is checked or trained.
+
+## Example
+```
+main progress = g1.pelvis.pos.x / 1 m + g1.pelvis.pos.x / 1 m + ...;   // 400 terms
+```
+
 ## Use instead
-Split large specs with `import`; name sub-expressions with `let`.
+```
+let forward = g1.pelvis.pos.x / 1 m;
+main progress = 400 * forward;
+```
+Split large specs with `import`; name repeated sub-expressions with `let`.
 """,
     category=_SYNTAX,
 )
@@ -142,11 +196,23 @@ INVALID_ENCODING = define_code(
     "The file is not UTF-8 text.",
     """
 ## What it does
-Reports binary files (NUL bytes) and bytes that are not valid UTF-8, with the offset of the
-first bad byte.
+Reports binary files (a NUL byte) and bytes that are not valid UTF-8, with the offset of the
+first bad byte. A leading byte-order mark is accepted and ignored.
+
+## Why is this bad
+Decoding with a guessed encoding could silently change names and comments; the file is refused
+instead, and nothing is checked or trained. This usually means a spec saved as Latin-1 or
+UTF-16 by an editor, or the wrong file.
+
+## Example
+```
+// Höhe der Mauer      saved as Latin-1: `ö` is the single byte 0xF6
+```
 
 ## Use instead
-Save the spec as UTF-8.
+```
+// Höhe der Mauer      saved as UTF-8: `ö` is the bytes 0xC3 0xB6
+```
 """,
     category=_SYNTAX,
 )
@@ -158,12 +224,21 @@ INVALID_NUMBER = define_code(
     "A number literal that is not a finite float (e.g. `1e999`).",
     """
 ## What it does
-Reports number literals that overflow to infinity. (The language has no NaN or infinity
-literals: every constant of a spec must be a finite number.)
+Reports a number literal too large for a 64-bit float, which would overflow to infinity. The
+language has no NaN or infinity literals: every constant of a spec is a finite number.
+
+## Why is this bad
+An infinite constant turns into infinities and NaNs at run time: a timeout that never ends an
+episode, a reward or a gradient that is NaN from the first PPO update. The file is refused.
 
 ## Example
 ```
 timeout 1e999 s;
+```
+
+## Use instead
+```
+timeout 10 s;
 ```
 """,
     category=_SYNTAX,
@@ -176,8 +251,13 @@ UNKNOWN_UNIT = define_code(
     "A word after a number that is not one of the language's units.",
     """
 ## What it does
-Units follow a number or a vector literal: `m cm mm s ms kg deg rad N Nm m/s cm/s m/s^2 rad/s
-deg/s`. Anything else there is reported with the list of units.
+Reports a word right after a number or a vector literal that is not one of the language's units:
+`m cm mm s ms kg deg rad N Nm m/s cm/s m/s^2 rad/s deg/s` (the help lists them). A missing
+operator between a number and a name (`2 x`) is reported the same way.
+
+## Why is this bad
+The unit decides the value: `10 ms` is a thousandth of `10 s`. A word the compiler does not
+know could stand for either, so it refuses the file rather than guess a duration or a distance.
 
 ## Example
 ```
@@ -199,13 +279,25 @@ SOURCE_UNREADABLE = define_code(
     "A spec or import that cannot be read (missing, a directory, outside the project, a cycle).",
     """
 ## What it does
-Reports a file that cannot be read: it does not exist, is a directory, cannot be opened, or is
-an `import` that leaves the project folder (absolute paths, `..` escaping the root, symlinks
-out) or forms a cycle.
+Reports a spec that cannot be read: it does not exist, is a directory, or cannot be opened; and
+an `import` that is absolute, leaves the project folder (the folder of the spec named on the
+command line, or `--root`) through `..` or a symlink, forms a cycle, or nests imports more than
+16 deep. The command line exits with status 2.
 
 ## Why is this bad
-Specs are data: an import may only bring in other specs of the same project, so a spec can
-never make the compiler read arbitrary files.
+Specs are data: an import may only bring in other specs of the same project, so a spec can never
+make the compiler read arbitrary files. A missing import would otherwise drop the skills and
+objects it declares from the task.
+
+## Example
+```
+import "../../other_project/skills.genhrl";
+```
+
+## Use instead
+```
+import "lib/skills.genhrl";
+```
 """,
     category=_SYNTAX,
 )

@@ -1,6 +1,6 @@
 """Resource limits on input, so a hostile or broken spec cannot exhaust memory or hang the compiler.
 
-Documented in specs/LANGUAGE.md ("Limits"); each breach is a diagnostic (GH008), never a crash.
+Documented in specs/LANGUAGE.md ("Limits"); each breach is a diagnostic (GH006), never a crash.
 """
 
 MAX_SOURCE_BYTES = 4 * 1024 * 1024

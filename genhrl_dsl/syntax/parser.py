@@ -18,8 +18,8 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedTok
 from genhrl_dsl.diagnostics import Applicability, Diagnostic, Edit, Fix, Label, SourceFile, Span
 from genhrl_dsl.syntax import codes, limits
 from genhrl_dsl.syntax.ast import Comment, Module
-from genhrl_dsl.syntax.build import TreeBuilder, tree_depth_exceeds
-from genhrl_dsl.syntax.grammar import parser
+from genhrl_dsl.syntax.build import TreeBuilder, too_deep_expression
+from genhrl_dsl.syntax.grammar import LANGUAGE_VERSION, parser
 from genhrl_dsl.syntax.tokens import UNITS, describe_expected
 
 CLOSERS = ("SEMICOLON", "RBRACE", "RSQB", "RPAR")
@@ -45,7 +45,7 @@ def decode(name: str, data: bytes) -> tuple[SourceFile | None, list[Diagnostic]]
         return None, [
             codes.LIMIT_EXCEEDED.at(
                 empty.span(0, 0),
-                f"file is {len(data):,} bytes; the limit is {limits.MAX_SOURCE_BYTES:,}",
+                f"file is larger than the limit of {limits.MAX_SOURCE_BYTES:,} bytes",
                 help="split the spec with `import` or check that this is the right file",
             )
         ]
@@ -100,10 +100,11 @@ def parse(source: SourceFile) -> ParseResult:
     diagnostics = list(recovery.diagnostics)
     if tree is None:
         return ParseResult(source, None, comments, tuple(diagnostics))
-    if tree_depth_exceeds(tree, limits.MAX_TREE_DEPTH):
+    too_deep = too_deep_expression(tree, limits.MAX_TREE_DEPTH)
+    if too_deep is not None:
         diagnostics.append(
             codes.LIMIT_EXCEEDED.at(
-                source.span(0, 0),
+                source.span(too_deep.meta.start_pos, too_deep.meta.end_pos),
                 f"an expression is nested more than {limits.MAX_TREE_DEPTH} operators deep",
                 help="split it with `let` bindings",
             )
@@ -133,8 +134,6 @@ def _header_problems(source: SourceFile, module: Module) -> list[Diagnostic]:
     header = module.header
     if header is None:
         return []
-    from genhrl_dsl.syntax.grammar import LANGUAGE_VERSION
-
     if header.version != LANGUAGE_VERSION:
         return [
             codes.UNSUPPORTED_VERSION.at(
@@ -182,13 +181,16 @@ class _Recovery:
 
     def on_error(self, error: UnexpectedInput) -> bool:
         inserted = None
-        if isinstance(error, UnexpectedToken) and error.token.type != "$END":
+        lacks_header = isinstance(error, UnexpectedToken) and _lacks_header(error)
+        if isinstance(error, UnexpectedToken) and error.token.type != "$END" and not lacks_header:
             inserted = self._insertable_closer(error)
-        self.record(error, inserted)
+        self.record(error, inserted, resynchronised=lacks_header or inserted is not None)
         if self.errors >= limits.MAX_SYNTAX_ERRORS:
             return False
         if isinstance(error, UnexpectedToken):
             state = error.interactive_parser
+            if lacks_header:
+                return self._insert_header(error)
             if error.token.type == "$END":
                 return self._close_everything(state)
             if inserted is not None:
@@ -196,13 +198,25 @@ class _Recovery:
                 state.feed_token(error.token)
         return True
 
-    def record(self, error: UnexpectedInput, inserted: str | None = None) -> None:
+    def record(self, error: UnexpectedInput, inserted: str | None = None, *, resynchronised: bool = False) -> None:
         position = _error_position(error, self.source)
         self.errors += 1
         if position <= self.suppress_until:
             return
         self.diagnostics.append(self._diagnose(error, position, inserted))
-        self.suppress_until = _next_sync(self.source.text, position)
+        # After an insertion the parser is back in step, so the next statement's errors are real.
+        self.suppress_until = position if resynchronised else _next_sync(self.source.text, position)
+
+    def _insert_header(self, error: UnexpectedToken) -> bool:
+        """Read a file without a header as if it had one, so its other errors show."""
+        state = error.interactive_parser
+        for terminal, text in (("GENHRL", "genhrl"), ("NUMBER", LANGUAGE_VERSION), ("SEMICOLON", ";")):
+            state.feed_token(self._synthetic(terminal, 0, text))
+        if error.token.type == "$END":
+            return self._close_everything(state)
+        if error.token.type in state.accepts():
+            state.feed_token(error.token)
+        return True
 
     @staticmethod
     def _insertable_closer(error: UnexpectedToken) -> str | None:
@@ -230,12 +244,12 @@ class _Recovery:
             state.feed_token(self._synthetic(closer, len(self.source.text)))
         return False
 
-    def _synthetic(self, terminal: str, offset: int) -> Token:
+    def _synthetic(self, terminal: str, offset: int, text: str | None = None) -> Token:
         """A token the recovery inserts, placed (empty) at `offset` so spans stay valid."""
         line, column = self.source.position(offset)
         return Token(
             terminal,
-            CLOSER_TEXT[terminal],
+            text if text is not None else CLOSER_TEXT[terminal],
             start_pos=offset,
             line=line,
             column=column,
@@ -247,30 +261,43 @@ class _Recovery:
     def _diagnose(self, error: UnexpectedInput, position: int, inserted: str | None) -> Diagnostic:
         if isinstance(error, UnexpectedCharacters):
             char = self.source.text[position : position + 1]
+            state = error.interactive_parser
+            message = "unterminated string (a string ends with `\"` on the same line)" if char == '"' else f"unexpected character {char!r}"
             return codes.UNEXPECTED_CHARACTER.at(
                 self.source.span(position, position + 1),
-                f"unexpected character {char!r}",
-                help=_expected_help(error.allowed),
+                message,
+                help=_expected_help(state.accepts() if state is not None else error.allowed),
             )
         assert isinstance(error, UnexpectedToken)
         token = error.token
         accepted = error.interactive_parser.accepts() if error.interactive_parser else error.expected
+        if _lacks_header(error):
+            start = _first_token_offset(self.source.text)
+            end = start if token.type == "$END" else token.end_pos
+            return codes.MISSING_HEADER.at(
+                self.source.span(start, end),
+                "a spec must start with its language version",
+                help=f"begin the file with `genhrl {LANGUAGE_VERSION};`",
+                fix=Fix(
+                    message=f"insert `genhrl {LANGUAGE_VERSION};`",
+                    edits=(Edit(span=self.source.span(0, 0), replacement=f"genhrl {LANGUAGE_VERSION};\n"),),
+                    applicability=Applicability.SAFE,
+                ),
+            )
         if token.type == "$END":
             return self._unexpected_end(error, accepted)
         span = self.source.span(token.start_pos, token.end_pos)
         unit_problem = self._unknown_unit(error, token, span)
         if unit_problem is not None:
             return unit_problem
-        if token.start_pos == _first_token_offset(self.source.text) and token.type != "GENHRL":
-            return codes.MISSING_HEADER.at(
-                span,
-                "a spec must start with its language version",
-                help="begin the file with `genhrl 0.1;`",
-                fix=Fix(
-                    message="insert `genhrl 0.1;`",
-                    edits=(Edit(span=self.source.span(0, 0), replacement="genhrl 0.1;\n"),),
-                    applicability=Applicability.SAFE,
-                ),
+        glued = self._glued_keyword(error)
+        if glued is not None:
+            start, keyword_end, end = glued
+            word, keyword = self.source.text[start:end], self.source.text[start:keyword_end]
+            return codes.UNEXPECTED_TOKEN.at(
+                self.source.span(start, end),
+                f"unknown word {word!r}",
+                help=f"did you mean {keyword!r}?",
             )
         if inserted is not None:
             text = CLOSER_TEXT[inserted]
@@ -315,6 +342,28 @@ class _Recovery:
                 return end
         return error.token.start_pos
 
+    def _glued_keyword(self, error: UnexpectedToken) -> tuple[int, int, int] | None:
+        """`timeouts 1 s` lexes as `timeout` + `s` where no name may follow a keyword, and the
+        parser stumbles only later. Find such a keyword in the current statement and return
+        (start of the word, end of the keyword, end of the word)."""
+        if error.interactive_parser is None:
+            return None
+        text = self.source.text
+        boundary = max(text.rfind(c, 0, error.token.start_pos) for c in ";{}")
+        for value in reversed(error.interactive_parser.parser_state.value_stack):
+            holder = value if isinstance(value, Token) else value.meta
+            start, end = getattr(holder, "start_pos", None), getattr(holder, "end_pos", None)
+            if start is None or end is None or end <= boundary:
+                break
+            if isinstance(value, Token) and value.type == "NAME":
+                continue
+            if text[start : start + 1].isalpha() and _is_word_char(text[end - 1 : end]) and _is_word_char(text[end : end + 1]):
+                word_end = end
+                while _is_word_char(text[word_end : word_end + 1]):
+                    word_end += 1
+                return start, end, word_end
+        return None
+
     def _unknown_unit(self, error: UnexpectedToken, token: Token, span: Span) -> Diagnostic | None:
         """`0.5 sec` lexes as `0.5 s` + `ec`: report the whole word as an unknown unit."""
         if token.type != "NAME" or error.interactive_parser is None:
@@ -325,7 +374,7 @@ class _Recovery:
         previous = stack[-1]
         units = set(UNITS)
         if isinstance(previous, Token):
-            kind = "unit" if str(previous) in units else previous.type
+            kind = "unit" if previous.type != "NAME" and str(previous) in units else previous.type
             start_of_previous, end = previous.start_pos, previous.end_pos
         else:
             kind = previous.data
@@ -341,6 +390,16 @@ class _Recovery:
             f"unknown unit {word!r} (or a missing operator)",
             help="units: " + ", ".join(UNITS),
         )
+
+
+def _is_word_char(char: str) -> bool:
+    return char.isalnum() or char == "_"
+
+
+def _lacks_header(error: UnexpectedToken) -> bool:
+    """The parser is still at the start of the file, where only the header may come."""
+    state = error.interactive_parser
+    return state is not None and error.token.type != "GENHRL" and "GENHRL" in state.accepts()
 
 
 def _first_token_offset(text: str) -> int:

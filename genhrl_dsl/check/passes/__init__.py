@@ -22,6 +22,6 @@ def all_passes() -> list[Pass]:
 
 
 def lint_passes() -> list[Pass]:
-    from genhrl_dsl.check.passes import lints
+    from genhrl_dsl.check.passes import formatting, lints
 
-    return [lints.run]
+    return [lints.run, formatting.run]
