@@ -10,7 +10,8 @@ into a small clean spec:
   and so is GH004's Example, the start of a file that lacks the header;
 - otherwise each of its declarations and statements goes where it belongs and replaces the
   spec's own of the same kind and name: the header and the robot, `object`s into the scene,
-  `skill`s, and loose skill statements and reward terms into the primitive skill `walk`;
+  `skill`s, and loose skill statements and reward terms into the primitive skill `walk`; a
+  fragment that declares skills gets the task `course` around `walk` and `jump` as well;
 - inside a `skill` or `reward` block, `...` stands for the rest of the spec's block of that
   name, so `skill course level 2 { ... }` changes only the level of `course`;
 - a scene object of `LIBRARY` that the result names but does not declare is added to the scene.
@@ -58,7 +59,6 @@ skill walk level 0 {
       and abs(g1.pelvis.pos.y - low_wall.pos.y) < 0.3 m
       and g1.pelvis.pos.z > 0.6 m
       for 1 s;
-  failure fell: g1.pelvis.pos.z < 0.35 m;
   timeout 10 s;
 }
 """
@@ -257,9 +257,11 @@ def _with_library_objects(spec: str) -> str:
 # ---------------------------------------------------------------- the codes
 
 
-def documented_codes():
+def documented_codes() -> list[CodeInfo]:
     """Every registered code: the checker's (`load_all`) and the scene compiler's."""
-    return sorted({info.code: info for info in [*load_all(), *vars(compile_codes).values()] if isinstance(info, CodeInfo)}.values(), key=lambda info: info.code)
+    compiler = [value for value in vars(compile_codes).values() if isinstance(value, CodeInfo)]
+    by_code = {info.code: info for info in [*load_all(), *compiler]}
+    return [by_code[code] for code in sorted(by_code)]
 
 
 CODES = documented_codes()
@@ -283,10 +285,26 @@ def _declares_skills(fragment: str) -> bool:
 
 
 def placed(info) -> tuple[str, str]:
+    """The specs around the Example and the Use instead, each holding every statement of its
+    fragment word for word."""
     example, fix = examples(info)
     hierarchy = _declares_skills(example) or _declares_skills(fix)
-    whole = info.code in STARTS_A_FILE
-    return spec_around(example, hierarchy=hierarchy, whole=whole), spec_around(fix, hierarchy=hierarchy)
+    specs = spec_around(example, hierarchy=hierarchy, whole=info.code in STARTS_A_FILE), spec_around(fix, hierarchy=hierarchy)
+    for fragment, spec in zip((example, fix), specs):
+        missing = [leaf for leaf in _leaves(parts(fragment)) if leaf not in spec]
+        assert not missing, f"{info.code}: the placed spec lost {missing}"
+    return specs
+
+
+def _leaves(found: list[Part]) -> list[str]:
+    """The statements and declarations of a fragment, inside its `skill`, `reward` and `scene` blocks."""
+    leaves = []
+    for part in found:
+        if part.key[0] in BLOCKS:
+            leaves += _leaves(part.block()[1])
+        elif part.key != (ELLIPSIS,):
+            leaves.append(part.text)
+    return leaves
 
 
 def _report(spec: str, diagnostics) -> str:

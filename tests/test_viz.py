@@ -29,16 +29,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from conftest import REPO, requires_g1
 from genhrl_dsl.check import check_path
 from genhrl_dsl.compile import build_model
 from genhrl_dsl.compile.scene import robot_mjcf
 from genhrl_dsl.viz.cli import add_view_parser, view_command
-from genhrl_dsl.viz.meshcat_scene import build_viewer_scene, scene_commands
-from genhrl_dsl.viz.publish import static_page
+from genhrl_dsl.viz.meshcat_scene import build_viewer_scene
 from genhrl_dsl.viz.replay import (
     Rollout, RolloutError, load_rollout, qpos_joint_names, replay_commands, save_rollout,
 )
+from conftest import REPO, requires_g1
 
 pytestmark = requires_g1
 
@@ -68,6 +67,14 @@ def keyframe(course):
     data.qpos[:] = compiled.tables.keyframe_qpos
     mujoco.mj_forward(compiled.model, data)
     return data
+
+
+@pytest.fixture(scope="module")
+def course_page(tmp_path_factory) -> Path:
+    """The standard course as `genhrlc view --html` writes it."""
+    page = tmp_path_factory.mktemp("page") / "course.html"
+    assert view_command(view_arguments(str(COURSE), "--html", str(page))) == 0
+    return page
 
 
 def world_pose(scene, path: str) -> np.ndarray:
@@ -201,30 +208,32 @@ def test_rollout_round_trip_keeps_every_field(course, tmp_path) -> None:
     assert load_rollout(path).steps == 2
 
 
-def swapped(names: tuple[str, ...]) -> np.ndarray:
-    return np.array([names[1], names[0], *names[2:]])
-
-
+WALK = np.array(["walk_to_low_wall"] * 3)
 BAD_ROLLOUTS = {
-    "too wide": (lambda q, names: {"qpos": np.zeros((3, 58)), "ctrl_dt": 0.02}, "nq = 57"),
-    "empty": (lambda q, names: {"qpos": np.zeros((0, 57)), "ctrl_dt": 0.02}, "non-empty"),
-    "not finite": (lambda q, names: {"qpos": np.where(np.arange(3)[:, None] == 2, np.nan, q), "ctrl_dt": 0.02}, "not finite at step 2"),
-    "negative ctrl_dt": (lambda q, names: {"qpos": q, "ctrl_dt": -0.02}, "positive number"),
-    "no ctrl_dt": (lambda q, names: {"qpos": q}, "no `ctrl_dt`"),
-    "short skill": (lambda q, names: {"qpos": q, "ctrl_dt": 0.02, "skill": np.array(["walk_to_low_wall"] * 2)}, "3 strings, one per step"),
-    "unknown field": (lambda q, names: {"qpos": q, "ctrl_dt": 0.02, "skills": np.array(["walk_to_low_wall"] * 3)}, "unknown field `skills`"),
-    "other joints": (lambda q, names: {"qpos": q, "ctrl_dt": 0.02, "joints": swapped(names)}, "joint 0 is `left_hip_pitch_joint`"),
-    "other format": (lambda q, names: {"qpos": q, "ctrl_dt": 0.02, "format": 2}, "format 2"),
-    "unknown skill": (lambda q, names: {"qpos": q, "ctrl_dt": 0.02, "skill": np.array(["walk_to_low_wall", "dance", "dance"])}, "skill `dance`"),
+    # case: (what the error says, how the fields differ from a good 3-step rollout `q`)
+    "too wide": ("nq = 57", lambda q, names: {"qpos": np.zeros((3, 58))}),
+    "empty": ("non-empty", lambda q, names: {"qpos": np.zeros((0, 57))}),
+    "not finite": ("not finite at step 2", lambda q, names: {"qpos": np.where(np.arange(3)[:, None] == 2, np.nan, q)}),
+    "negative ctrl_dt": ("positive number", lambda q, names: {"ctrl_dt": -0.02}),
+    "no ctrl_dt": ("no `ctrl_dt`", lambda q, names: {"ctrl_dt": None}),
+    "short skill": ("3 strings, one per step", lambda q, names: {"skill": WALK[:2]}),
+    "unknown field": ("unknown field `skills`", lambda q, names: {"skills": WALK}),
+    "other joints": (
+        "joint 0 is `left_hip_pitch_joint`", lambda q, names: {"joints": np.array([names[1], names[0], *names[2:]])},
+    ),
+    "other format": ("format 2", lambda q, names: {"format": 2}),
+    "unknown skill": ("skill `dance`", lambda q, names: {"skill": np.array(["walk_to_low_wall", "dance", "dance"])}),
 }
 
 
 @pytest.mark.parametrize("case", sorted(BAD_ROLLOUTS))
 def test_a_rollout_that_does_not_fit_the_scene_is_refused_in_one_line(course, tmp_path, case) -> None:
     program, compiled = course
-    make_fields, message = BAD_ROLLOUTS[case]
+    message, changes = BAD_ROLLOUTS[case]
+    qpos = random_rollout(compiled, 3)
+    fields = {"qpos": qpos, "ctrl_dt": 0.02} | changes(qpos, qpos_joint_names(compiled.model))
     path = tmp_path / "bad.npz"
-    np.savez(path, **make_fields(random_rollout(compiled, 3), qpos_joint_names(compiled.model)))
+    np.savez(path, **{name: value for name, value in fields.items() if value is not None})
     with pytest.raises(RolloutError) as caught:
         load_rollout(path, model=compiled.model, skills=[skill.name for skill in program.skills])
     assert message in str(caught.value) and "\n" not in str(caught.value)
@@ -238,8 +247,9 @@ def test_files_that_are_not_rollouts_are_refused(tmp_path) -> None:
         np.save(handle, np.zeros(3))
     pickled = tmp_path / "pickled.npz"
     np.savez(pickled, qpos=np.array([object()], dtype=object), ctrl_dt=0.02)
-    cases = [(tmp_path / "missing.npz", "does not exist"), (text, "not a rollout"), (single, "single .npy"), (pickled, "cannot be read")]
-    for path, message in cases:
+    missing = tmp_path / "missing.npz"
+    cases = {missing: "does not exist", text: "not a rollout", single: "single .npy", pickled: "cannot be read"}
+    for path, message in cases.items():
         with pytest.raises(RolloutError, match=re.escape(message)):
             load_rollout(path)
 
@@ -277,18 +287,18 @@ def test_replay_animates_bodies_and_free_objects_by_mj_kinematics(course) -> Non
 # ---------------------------------------------------------------- genhrlc view
 
 
-def test_view_html_writes_an_offline_page_with_the_objects_and_needs_force(course, tmp_path, capsys) -> None:
-    page = tmp_path / "course.html"
-    assert view_command(view_arguments(str(COURSE), "--html", str(page))) == 0
-    text = page.read_text(encoding="utf-8")
+def test_view_html_writes_an_offline_page_with_the_objects_and_needs_force(course, course_page, tmp_path, capsys) -> None:
+    text = course_page.read_text(encoding="utf-8")
     paths = {command["path"] for command in page_commands(text) if command["type"] == "set_object"}
     assert {f"/meshcat/objects/{name}" for name in course[1].tables.objects} <= paths
     assert "/meshcat/robot/pelvis/pelvis_visual0" in paths or "/meshcat/robot/pelvis/pelvis_collision" in paths
     # Offline: no element loads a URL; the page's URLs are an XML namespace name and the
     # websocket of meshcat's `viewer.connect()`, which the page never calls.
     assert not re.search(r"<(script|link|img|iframe)[^>]*\b(src|href)\s*=", text, re.I)
-    assert set(re.findall(r"(?:https?|wss?):\/\/[^\s\"'`)]*", text)) <= {"http://www.w3.org/1999/xhtml", "ws://${location.host}"}
+    urls = set(re.findall(r"(?:https?|wss?):\/\/[^\s\"'`)]*", text))
+    assert urls <= {"http://www.w3.org/1999/xhtml", "ws://${location.host}"}
     assert ".connect(" not in text.rsplit("<script>", 1)[1]
+    page = tmp_path / "course.html"
     page.write_text("mine", encoding="utf-8")
     assert view_command(view_arguments(str(COURSE), "--html", str(page))) == 2
     assert page.read_text(encoding="utf-8") == "mine"
@@ -298,19 +308,16 @@ def test_view_html_writes_an_offline_page_with_the_objects_and_needs_force(cours
 
 
 @pytest.mark.skipif(not CHROMIUM.is_file(), reason="Debian's chromium is not installed (apt-get install -y chromium)")
-def test_static_page_renders_the_course_in_headless_chromium(course, tmp_path) -> None:
+def test_static_page_renders_the_course_in_headless_chromium(course, course_page, tmp_path) -> None:
     from PIL import Image
 
-    program, compiled = course
-    scene = build_viewer_scene(compiled, robot_mjcf(program.robot, COURSE.parent))
-    page = tmp_path / "course.html"
-    page.write_text(static_page(scene_commands(scene), "course"), encoding="utf-8")
+    _, compiled = course
     screenshot = tmp_path / "course.png"
     subprocess.run(
         [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
          "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
          "--host-resolver-rules=MAP * ~NOTFOUND", f"--user-data-dir={tmp_path / 'profile'}",
-         f"--screenshot={screenshot}", "--window-size=1024,768", page.as_uri()],
+         f"--screenshot={screenshot}", "--window-size=1024,768", course_page.as_uri()],
         capture_output=True, timeout=120, check=True,
     )
     image = Image.open(screenshot).convert("RGB")
@@ -340,11 +347,15 @@ def test_view_reports_bad_input_in_one_line_never_a_traceback(course, tmp_path, 
     assert not (tmp_path / "r.html").exists()
 
 
-def test_viewer_cli_imports_nothing_heavy() -> None:
-    probe = "import sys, genhrl_dsl.viz.cli, genhrl_dsl.viz; print(sorted(m for m in ('numpy', 'mujoco', 'meshcat', 'jax') if m in sys.modules))"
-    assert subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip() == "[]"
-    probe = "import sys, genhrl_dsl.viz.replay, genhrl_dsl.viz.publish; print('jax' in sys.modules)"
-    assert subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.strip() == "False"
+def imported_after(modules: str) -> list[str]:
+    """Which heavy packages importing `modules` (comma-separated) loads, in a fresh Python."""
+    probe = f"import sys, {modules}; print(*(m for m in ('numpy', 'mujoco', 'meshcat', 'jax') if m in sys.modules))"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.split()
+
+
+def test_viewer_cli_imports_nothing_heavy_and_the_viewer_never_jax() -> None:
+    assert imported_after("genhrl_dsl.viz.cli, genhrl_dsl.viz") == []
+    assert "jax" not in imported_after("genhrl_dsl.viz.replay, genhrl_dsl.viz.publish, genhrl_dsl.viz.meshcat_scene")
 
 
 def free_port() -> int:
@@ -367,7 +378,8 @@ def listening_addresses(port: int) -> set[str]:
 def test_view_serves_the_scene_on_localhost_until_interrupted(course) -> None:
     port = free_port()
     command = [sys.executable, "-c", DRIVER, "view", str(COURSE), "--port", str(port)]
-    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True) as server:
+    pipes = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True}
+    with subprocess.Popen(command, **pipes, start_new_session=True) as server:
         lines: queue.Queue[str] = queue.Queue()
         reader = threading.Thread(target=lambda: [lines.put(line) for line in server.stdout], daemon=True)
         reader.start()
@@ -381,6 +393,9 @@ def test_view_serves_the_scene_on_localhost_until_interrupted(course) -> None:
             wanted = {f"/meshcat/objects/{name}" for name in course[1].tables.objects}
             seen = asyncio.run(asyncio.wait_for(_drawn_paths(port, wanted), timeout=60))
             assert any(path.startswith("/meshcat/robot/pelvis/") for path in seen)
+            second = subprocess.run(command, **pipes, timeout=120)
+            assert second.returncode == 2 and "Traceback" not in second.stderr
+            assert f"cannot serve the viewer on 127.0.0.1:{port}: Address already in use" in second.stderr
             server.send_signal(signal.SIGINT)
             assert server.wait(timeout=30) == 0
             errors = server.stderr.read()

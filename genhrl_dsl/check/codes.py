@@ -53,12 +53,14 @@ compiled. Robot part names are long and similar (the G1 has `left_ankle_pitch_li
 
 ## Example
 ```
-shape feet = -abs(g1.left_ankle.pos.x - g1.right_ankle_roll_link.pos.x) scale 0.3 m clip [-3, 0] weight 0.1;
+shape feet = -abs(g1.left_ankle.pos.x - g1.right_ankle_roll_link.pos.x)
+    scale 0.3 m clip [-3, 0] weight 0.1;
 ```
 
 ## Use instead
 ```
-shape feet = -abs(g1.left_ankle_roll_link.pos.x - g1.right_ankle_roll_link.pos.x) scale 0.3 m clip [-3, 0] weight 0.1;
+shape feet = -abs(g1.left_ankle_roll_link.pos.x - g1.right_ankle_roll_link.pos.x)
+    scale 0.3 m clip [-3, 0] weight 0.1;
 ```
 """, "names")
 
@@ -223,10 +225,10 @@ MISPLACED_FIELD = _code(
     "A field that does not apply here (e.g. `radius` on a box, `mass` on a static object).",
     """
 ## What it does
-Reports (as a warning) fields that have no effect where they are: `radius` or `length` on a box,
-`size` on a sphere, cylinder or capsule, `length` on a sphere, `mass` on a static object
-(static objects are welded to the world), `static` and `free` together (the object is read as
-free), and `scale` on `auto_shape` (it normalises each comparison itself).
+Reports fields that have no effect where they are: `radius` or `length` on a box, `size` on
+a sphere, cylinder or capsule, `length` on a sphere, `mass` on a static object (static objects
+are welded to the world), `static` and `free` together (the object is read as free), and
+`scale` on `auto_shape` (it normalises each comparison itself).
 
 ## Why is this bad
 The field is ignored, so the task is not the one the author had in mind: a "200 kg" wall that is
@@ -463,7 +465,8 @@ the analyses that bound and compare terms (GH303, GH305) assume it is fixed.
 
 ## Example
 ```
-shape align = -abs(g1.pelvis.pos.y - low_wall.pos.y) scale 0.3 m clip [-3, 0] weight g1.pelvis.pos.z / 1 m;
+shape align = -abs(g1.pelvis.pos.y - low_wall.pos.y) scale 0.3 m clip [-3, 0]
+    weight g1.pelvis.pos.z / 1 m;
 ```
 
 ## Use instead

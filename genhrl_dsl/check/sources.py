@@ -15,7 +15,7 @@ from pathlib import Path
 
 from genhrl_dsl.diagnostics import Diagnostic, SourceFile, Span
 from genhrl_dsl.syntax import ast, limits
-from genhrl_dsl.syntax.codes import SOURCE_UNREADABLE
+from genhrl_dsl.syntax.codes import LIMIT_EXCEEDED, SOURCE_UNREADABLE
 from genhrl_dsl.syntax.parser import ParseResult, parse_bytes
 
 
@@ -116,6 +116,8 @@ def _follow(item: ast.Import, importer: Path, root: Path, loaded: LoadedSources,
     if any(target == Path(m.span.file).resolve() for m in loaded.modules):
         return
     if len(chain) >= limits.MAX_IMPORT_DEPTH:
-        refuse(f"imports are nested more than {limits.MAX_IMPORT_DEPTH} deep")
+        loaded.diagnostics.append(
+            LIMIT_EXCEEDED.at(item.span, f"imports are nested more than {limits.MAX_IMPORT_DEPTH} deep")
+        )
         return
     _load(target, root, loaded, chain, item.span)

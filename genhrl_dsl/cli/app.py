@@ -62,6 +62,17 @@ def build_parser() -> argparse.ArgumentParser:
     explain.add_argument("--list", action="store_true", help="list every code with its summary")
     explain.set_defaults(handler=commands.explain)
 
+    from genhrl_dsl.cli.generate import add_generate_parser
+    from genhrl_dsl.viz.cli import add_view_parser
+
+    add_view_parser(sub)
+    add_generate_parser(sub)
+
+    lsp = sub.add_parser("lsp", help="run the language server (stdio)", description="Run the .genhrl language server over stdin/stdout, for editors (see README, \"Editor support\").")
+    lsp.add_argument("--stdio", action="store_true", help="accepted for editors that pass it; stdio is the only transport")
+    lsp.add_argument("--log-level", choices=("error", "warning", "info", "debug"), default="warning", help="what the server logs to stderr (default: warning)")
+    lsp.set_defaults(handler=commands.lsp)
+
     schema = sub.add_parser("schema", help="print the JSON Schema of the IR", description="Print the JSON Schema of the IR that `compile --emit ir` writes.")
     schema.set_defaults(handler=commands.schema)
     return parser

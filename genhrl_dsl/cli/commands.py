@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import difflib
+import gc
 import json
 import os
 import sys
@@ -38,14 +40,33 @@ def _exit_code(diagnostics: list[Diagnostic]) -> int:
     return EXIT_ERRORS if any(d.severity is Severity.ERROR for d in diagnostics) else EXIT_OK
 
 
-def _run_checks(arguments, *, lint: bool):
+@contextlib.contextmanager
+def _no_cycle_collection():
+    """The checker frees what it builds by reference counting alone; the cyclic collector would
+    only walk its many small objects (the parse tree, the syntax tree, the IR) again and again,
+    a fifth of the time of a large check. A short-lived command can leave it off meanwhile."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _check_path(path: Path, arguments, *, lint: bool = False):
     from genhrl_dsl.check import check_path
 
+    with _no_cycle_collection():
+        return check_path(path, root=_root(arguments), lint=lint)
+
+
+def _run_checks(arguments, *, lint: bool):
     diagnostics: list[Diagnostic] = []
     sources: dict[str, SourceFile] = {}
     results = []
     for name in arguments.files:
-        result = check_path(Path(name), root=_root(arguments), lint=lint)
+        result = _check_path(Path(name), arguments, lint=lint)
         results.append((Path(name), result))
         diagnostics.extend(result.diagnostics)
         sources.update(result.sources)
@@ -153,12 +174,11 @@ def fmt(arguments: argparse.Namespace) -> int:
 def compile_spec(arguments: argparse.Namespace) -> int:
     """`--emit all` (default): scene.xml, ir.json, manifest.json; `--emit ir`: ir.json only."""
     from genhrl_dsl.atomic import write_atomic
-    from genhrl_dsl.check import check_path
     from genhrl_dsl.check.ir import program_json_schema
     from genhrl_dsl.diagnostics.render import render_text
 
     spec = Path(arguments.file)
-    result = check_path(spec, root=_root(arguments))
+    result = _check_path(spec, arguments)
     color = _use_color(arguments.color, sys.stderr)
     diagnostics = _without_lint_only(result.diagnostics)
     if diagnostics:
@@ -194,11 +214,10 @@ def compile_spec(arguments: argparse.Namespace) -> int:
 
 
 def review(arguments: argparse.Namespace) -> int:
-    from genhrl_dsl.check import check_path
     from genhrl_dsl.cli.review import render_review
     from genhrl_dsl.diagnostics.render import render_text
 
-    result = check_path(Path(arguments.file), root=_root(arguments))
+    result = _check_path(Path(arguments.file), arguments)
     diagnostics = _without_lint_only(result.diagnostics)
     color = _use_color(arguments.color)
     if result.program is not None:
@@ -234,3 +253,9 @@ def schema(arguments: argparse.Namespace) -> int:
 
     print(json.dumps(program_json_schema(), indent=2))
     return EXIT_OK
+
+
+def lsp(arguments: argparse.Namespace) -> int:
+    from genhrl_dsl.lsp.server import serve
+
+    return serve(arguments.log_level)

@@ -17,11 +17,11 @@ UNSUPPORTED_COLLISION = _code(
     "Two shapes that must be able to touch, for which MJX has no collision function.",
     """
 ## What it does
-Checks every contact pair the scene needs against MJX's collision table. MJX 3.17 collides
-planes, spheres, capsules and boxes with each other, and cylinders with planes, spheres,
-capsules and cylinders, but has no cylinder-box function. A robot geom that MJX cannot pair
-with an object is skipped when another collision geom of the same body can touch it (the G1's
-foot box meets a cylinder through the foot's capsules); two objects have no such fallback.
+Checks every contact pair the scene needs against MJX's collision table. MJX collides planes,
+spheres, capsules and boxes with each other, and cylinders with planes, spheres, capsules and
+cylinders, but has no cylinder-box function. A robot geom that MJX cannot pair with an object
+is skipped when another collision geom of the same body can touch it (the G1's foot box meets a
+cylinder through the foot's capsules); two objects have no such fallback.
 
 ## Why is this bad
 MJX refuses to load a model with a pair it cannot collide (`put_model` raises
@@ -72,10 +72,11 @@ MISSING_MODEL_MEMBER = _code(
     "The IR names a robot body, site or joint, or a contact, that the compiled model lacks.",
     """
 ## What it does
-Looks up every robot member a term or predicate reads in the compiled MuJoCo model, and
-checks that every `contact(part, other)` has at least one contact pair behind it. The checker
-resolves names against cached robot tables; an IR written against another version of the
-robot's MJCF, or a body whose geoms are never paired with `other`, only shows up here.
+Looks up every robot body, site and joint a term or predicate reads in the compiled MuJoCo
+model, and checks that every `contact(part, other)` has at least one contact behind it (a pair,
+or matching contype/conaffinity bits). The checker resolves names against cached robot tables:
+an IR written against another version of the robot's MJCF, or a project MJCF whose body never
+collides with the floor, only shows up here.
 
 ## Why is this bad
 A compiled term would read the wrong body, or a contact predicate would be false forever and
@@ -83,12 +84,13 @@ its skill could never succeed.
 
 ## Example
 ```
-success contact(g1.left_knee_link, floor);   // the knee's geoms have no pair with the floor
+robot arm : mjcf "robots/arm.xml" { ctrl_dt 0.02 s; }   // the gripper's geoms: contype 2 only
+success contact(arm.gripper, floor) for 0.5 s;
 ```
 
 ## Use instead
 ```
-success contact(g1.left_ankle_roll_link, floor);
+success contact(arm.gripper, block) for 0.5 s;   // scene objects are paired with every robot geom
 ```
 """)
 
@@ -99,7 +101,8 @@ NAME_CLASH = _code(
 ## What it does
 Each scene object becomes a MuJoCo body and geom named after it, and a free object also gets a
 joint `<name>_free`. MuJoCo requires names to be unique per kind of element, so an object may
-not be called like a robot body (`pelvis`), a model geom (`floor`) or the world (`world`).
+not be called like a body of the robot's model (`pelvis`, or the world body `world`), one of its
+geoms, or a joint. (An object called `floor` or like the robot is already GH103.)
 
 ## Why is this bad
 The model would not compile, or `scene.xml` would name two things alike and viewers and
@@ -107,12 +110,12 @@ scripts would pick the wrong one.
 
 ## Example
 ```
-object floor : box { size [4, 4, 0.1] m; pos [0, 0, 0.05] m; static; }
+object pelvis : box { size [0.3, 2.0, 0.4] m; pos [2, 0, 0.2] m; static; }
 ```
 
 ## Use instead
 ```
-object platform : box { size [4, 4, 0.1] m; pos [0, 0, 0.05] m; static; }
+object platform : box { size [0.3, 2.0, 0.4] m; pos [2, 0, 0.2] m; static; }
 ```
 """)
 
@@ -123,8 +126,9 @@ MODEL_REJECTED = _code(
 ## What it does
 Builds the scene with `mujoco.MjSpec`, compiles it and loads it into MJX, and turns any
 refusal into a diagnostic at the object the message names (or at the scene when it names
-none): a robot MJCF that is missing or invalid, a model feature MJX does not implement, or a
-contact setting (`max_contact_points`) that would make MJX's contact layout data-dependent.
+none): a robot MJCF that cannot be loaded, a model feature MJX does not implement (fluid drag,
+for one), an actuator without a joint transmission, or a contact setting
+(`max_contact_points`, `max_geom_pairs`) that would make MJX's contact layout data-dependent.
 
 ## Why is this bad
 Training would stop at start-up with a MuJoCo or XLA traceback that says nothing about the
@@ -132,11 +136,11 @@ spec.
 
 ## Example
 ```
-robot r : mjcf "robots/broken.xml" { ctrl_dt 0.02 s; }
+robot pm : mjcf "robots/windy.xml" { ctrl_dt 0.02 s; }   // <option density="1.2"/>: fluid drag
 ```
 
 ## Use instead
 ```
-robot g1 : unitree_g1 { ctrl_dt 0.02 s; }   // or fix the MJCF so that `python -m mujoco.viewer` loads it
+robot pm : mjcf "robots/still.xml" { ctrl_dt 0.02 s; }   // the same model without fluid drag
 ```
 """)

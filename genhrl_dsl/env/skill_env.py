@@ -40,14 +40,19 @@ the trainer's option layer.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from brax.envs.base import Env, State
 from mujoco import mjx
+
+with warnings.catch_warnings():
+    # brax.envs imports its generalized pipeline, which imports the unmaintained jaxopt.
+    warnings.filterwarnings("ignore", message="JAXopt is no longer maintained", category=DeprecationWarning)
+    from brax.envs.base import Env, State
 
 from genhrl_dsl.check import ir
 from genhrl_dsl.compile import CompiledScene, Manifest, build_model, make_manifest

@@ -8,17 +8,37 @@ duplicate fields); meaning is given later by `genhrl_dsl.check`.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field
+from typing_extensions import Self
 
 from genhrl_dsl.diagnostics import Span
 
+_set_slot = object.__setattr__
+
 
 class Node(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # Validators are built on first validation, not at import: the parser builds every node with
+    # `trusted`, so `genhrlc check` never pays for building the ~30 validators of the tree.
+    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
     span: Span = Field(exclude=True, repr=False)
+
+    @classmethod
+    def trusted(cls, **fields: Any) -> Self:
+        """A node from values already of the declared types, without validating them again.
+
+        For the tree builder, whose values are tokens the grammar matched and nodes it built:
+        validating them again costs a microsecond a node and a validator per class. The node is
+        the one `cls(**fields)` would give (same field order, defaults and set fields).
+        """
+        node = cls.__new__(cls)
+        _set_slot(node, "__dict__", {name: fields.get(name, default) for name, default in _FIELD_DEFAULTS[cls]})
+        _set_slot(node, "__pydantic_fields_set__", set(fields))
+        _set_slot(node, "__pydantic_extra__", None)
+        _set_slot(node, "__pydantic_private__", None)
+        return node
 
     def __eq__(self, other: object) -> bool:
         return type(self) is type(other) and self.model_dump() == other.model_dump()  # type: ignore[union-attr]
@@ -269,6 +289,9 @@ class Comment(Node):
     text: str
 
 
-for _model in list(globals().values()):
-    if isinstance(_model, type) and issubclass(_model, Node) and _model is not Node:
-        _model.model_rebuild()
+_FIELD_DEFAULTS: dict[type[Node], tuple[tuple[str, Any], ...]] = {
+    model: tuple((name, info.default) for name, info in model.model_fields.items())
+    for model in list(globals().values())
+    if isinstance(model, type) and issubclass(model, Node)
+}
+"""Per node class, its fields in declaration order with their defaults (`trusted` fills them in)."""

@@ -47,8 +47,8 @@ class TreeBuilder:
             "name": self._name,
             "member": self._member,
             "call": self._call,
-            "true": lambda t: ast.BoolLit(span=self._span(t), value=True),
-            "false": lambda t: ast.BoolLit(span=self._span(t), value=False),
+            "true": lambda t: ast.BoolLit.trusted(span=self._span(t), value=True),
+            "false": lambda t: ast.BoolLit.trusted(span=self._span(t), value=False),
             "unary": self._unary,
             "not_op": self._not,
             "binary": self._binary,
@@ -67,7 +67,7 @@ class TreeBuilder:
         return self.source.span(node.meta.start_pos, node.meta.end_pos)
 
     def _ident(self, token: Token) -> ast.Ident:
-        return ast.Ident(span=self._span(token), name=str(token))
+        return ast.Ident.trusted(span=self._span(token), name=str(token))
 
     def _keyword(self, tree: Tree) -> ast.Ident:
         """A `!rule` of keywords (robot_key, term_key, ...) keeps its one token."""
@@ -99,21 +99,21 @@ class TreeBuilder:
             if not isinstance(child, Tree):
                 continue
             if child.data == "header":
-                header = ast.Header(span=self._span(child), version=str(child.children[0]))
+                header = ast.Header.trusted(span=self._span(child), version=str(child.children[0]))
                 continue
             build = getattr(self, "_" + child.data, None)
             if build is not None:
                 items.append(build(child))
-        return ast.Module(span=self._span(tree), header=header, items=tuple(items))
+        return ast.Module.trusted(span=self._span(tree), header=header, items=tuple(items))
 
     def _import_decl(self, tree: Tree) -> ast.Import:
-        return ast.Import(span=self._span(tree), path=str(tree.children[0])[1:-1])
+        return ast.Import.trusted(span=self._span(tree), path=str(tree.children[0])[1:-1])
 
     def _robot_decl(self, tree: Tree) -> ast.RobotDecl:
         name, source_tree, *stmts = tree.children
         kind = "menagerie" if source_tree.data == "menagerie_source" else "mjcf"
         raw = str(source_tree.children[0])
-        source = ast.RobotSource(
+        source = ast.RobotSource.trusted(
             span=self._span(source_tree), kind=kind, value=raw if kind == "menagerie" else raw[1:-1]
         )
         fields, aliases = [], []
@@ -121,19 +121,19 @@ class TreeBuilder:
             if stmt.data == "robot_field":
                 key_tree, value = stmt.children
                 fields.append(
-                    ast.Field_(span=self._span(stmt), key=self._keyword(key_tree), value=self.expr(value))
+                    ast.Field_.trusted(span=self._span(stmt), key=self._keyword(key_tree), value=self.expr(value))
                 )
             else:
                 alias_name, kind_tree, target = stmt.children
                 aliases.append(
-                    ast.Alias(
+                    ast.Alias.trusted(
                         span=self._span(stmt),
                         name=self._ident(alias_name),
                         target_kind=kind_tree.data,
                         target=self._ident(target),
                     )
                 )
-        return ast.RobotDecl(
+        return ast.RobotDecl.trusted(
             span=self._span(tree),
             name=self._ident(name),
             source=source,
@@ -143,7 +143,7 @@ class TreeBuilder:
 
     def _scene_decl(self, tree: Tree) -> ast.SceneDecl:
         name, *objects = tree.children
-        return ast.SceneDecl(
+        return ast.SceneDecl.trusted(
             span=self._span(tree),
             name=self._ident(name),
             objects=tuple(self._object(o) for o in objects),
@@ -156,11 +156,11 @@ class TreeBuilder:
             if stmt.data == "object_field":
                 key_tree, value = stmt.children
                 fields.append(
-                    ast.Field_(span=self._span(stmt), key=self._keyword(key_tree), value=self.expr(value))
+                    ast.Field_.trusted(span=self._span(stmt), key=self._keyword(key_tree), value=self.expr(value))
                 )
             else:
-                fields.append(ast.Field_(span=self._span(stmt), key=self._keyword(stmt.children[0])))
-        return ast.ObjectDecl(
+                fields.append(ast.Field_.trusted(span=self._span(stmt), key=self._keyword(stmt.children[0])))
+        return ast.ObjectDecl.trusted(
             span=self._span(tree),
             name=self._ident(name),
             shape=shape.data,
@@ -174,7 +174,7 @@ class TreeBuilder:
             if stmt.data == "train_field":
                 key_tree, number = stmt.children
                 fields.append(
-                    ast.Field_(span=self._span(stmt), key=self._keyword(key_tree), value=self._number_token(number))
+                    ast.Field_.trusted(span=self._span(stmt), key=self._keyword(key_tree), value=self._number_token(number))
                 )
             else:
                 steps = successes = None
@@ -185,16 +185,16 @@ class TreeBuilder:
                         steps = literal
                     else:
                         successes = literal
-                budgets.append(ast.Budget(span=self._span(stmt), steps=steps, successes=successes))
-        return ast.TrainDecl(span=self._span(tree), fields=tuple(fields), budgets=tuple(budgets))
+                budgets.append(ast.Budget.trusted(span=self._span(stmt), steps=steps, successes=successes))
+        return ast.TrainDecl.trusted(span=self._span(tree), fields=tuple(fields), budgets=tuple(budgets))
 
     def _number_token(self, token: Token) -> ast.NumberLit:
-        return ast.NumberLit(span=self._span(token), text=str(token), value=self._number_value(token))
+        return ast.NumberLit.trusted(span=self._span(token), text=str(token), value=self._number_value(token))
 
     def _skill_decl(self, tree: Tree) -> ast.SkillDecl:
         name, level, *stmts = tree.children
         body = [self._skill_stmt(stmt) for stmt in stmts]
-        return ast.SkillDecl(
+        return ast.SkillDecl.trusted(
             span=self._span(tree),
             name=self._ident(name),
             level=self._number_token(level),
@@ -214,41 +214,41 @@ class TreeBuilder:
         kind = stmt.data
         children = stmt.children
         if kind == "children":
-            return ast.Children(span=span, names=self._names(stmt))
+            return ast.Children.trusted(span=span, names=self._names(stmt))
         if kind == "observe":
-            return ast.Observe(span=span, names=self._names(stmt))
+            return ast.Observe.trusted(span=span, names=self._names(stmt))
         if kind == "init":
             source = children[0]
             after = self._ident(source.children[0]) if source.data == "init_after" else None
-            return ast.Init(span=span, after=after)
+            return ast.Init.trusted(span=span, after=after)
         if kind == "let":
-            return ast.Let(span=span, name=self._ident(children[0]), value=self.expr(children[1]))
+            return ast.Let.trusted(span=span, name=self._ident(children[0]), value=self.expr(children[1]))
         if kind == "reward":
-            return ast.Reward(span=span, items=tuple(self._reward_item(item) for item in children))
+            return ast.Reward.trusted(span=span, items=tuple(self._reward_item(item) for item in children))
         if kind == "success":
-            return ast.Success(span=span, predicate=self.expr(children[0]), dwell=self._dwell(stmt))
+            return ast.Success.trusted(span=span, predicate=self.expr(children[0]), dwell=self._dwell(stmt))
         if kind == "failure":
-            return ast.Failure(
+            return ast.Failure.trusted(
                 span=span,
                 name=self._ident(children[0]),
                 predicate=self.expr(children[1]),
                 dwell=self._dwell(stmt),
             )
         if kind == "timeout":
-            return ast.Timeout(span=span, value=self.expr(children[0]))
-        return ast.SkillTrain(span=span, train=self._train_decl(children[0]))
+            return ast.Timeout.trusted(span=span, value=self.expr(children[0]))
+        return ast.SkillTrain.trusted(span=span, train=self._train_decl(children[0]))
 
     def _modifiers(self, trees: list) -> tuple[ast.Modifier, ...]:
         return tuple(
-            ast.Modifier(span=self._span(m), key=self._keyword(m.children[0]), value=self.expr(m.children[1]))
+            ast.Modifier.trusted(span=self._span(m), key=self._keyword(m.children[0]), value=self.expr(m.children[1]))
             for m in trees
         )
 
     def _reward_item(self, tree: Tree):
         if tree.data == "auto_shape":
-            return ast.AutoShape(span=self._span(tree), modifiers=self._modifiers(tree.children))
+            return ast.AutoShape.trusted(span=self._span(tree), modifiers=self._modifiers(tree.children))
         kind_tree, name, value, *modifiers = tree.children
-        return ast.Term(
+        return ast.Term.trusted(
             span=self._span(tree),
             term_kind=str(kind_tree.children[0]),
             name=self._ident(name),
@@ -263,7 +263,7 @@ class TreeBuilder:
             # A bare token only reaches here through an inlined rule: a name or a number.
             if node.type == "NUMBER":
                 return self._number_token(node)
-            return ast.NameRef(span=self._span(node), name=str(node))
+            return ast.NameRef.trusted(span=self._span(node), name=str(node))
         return self._expr[node.data](node)
 
     def _unit_of(self, children: list) -> tuple[list, str | None]:
@@ -274,46 +274,46 @@ class TreeBuilder:
     def _number(self, tree: Tree) -> ast.NumberLit:
         children, unit = self._unit_of(tree.children)
         token = children[0]
-        return ast.NumberLit(
+        return ast.NumberLit.trusted(
             span=self._span(tree), text=str(token), value=self._number_value(token), unit=unit
         )
 
     def _vector(self, tree: Tree) -> ast.VectorLit:
         children, unit = self._unit_of(tree.children)
-        return ast.VectorLit(
+        return ast.VectorLit.trusted(
             span=self._span(tree), elements=tuple(self.expr(c) for c in children), unit=unit
         )
 
     def _name(self, tree: Tree) -> ast.NameRef:
-        return ast.NameRef(span=self._span(tree), name=str(tree.children[0]))
+        return ast.NameRef.trusted(span=self._span(tree), name=str(tree.children[0]))
 
     def _member(self, tree: Tree) -> ast.Member:
         base, name = tree.children
-        return ast.Member(span=self._span(tree), base=self.expr(base), name=self._ident(name))
+        return ast.Member.trusted(span=self._span(tree), base=self.expr(base), name=self._ident(name))
 
     def _call(self, tree: Tree) -> ast.Call:
         name, *args = tree.children
-        return ast.Call(
+        return ast.Call.trusted(
             span=self._span(tree), func=self._ident(name), args=tuple(self.expr(a) for a in args)
         )
 
     def _unary(self, tree: Tree) -> ast.Unary:
         op, operand = tree.children
-        return ast.Unary(span=self._span(tree), op=str(op), operand=self.expr(operand))
+        return ast.Unary.trusted(span=self._span(tree), op=str(op), operand=self.expr(operand))
 
     def _not(self, tree: Tree) -> ast.Unary:
-        return ast.Unary(span=self._span(tree), op="not", operand=self.expr(tree.children[0]))
+        return ast.Unary.trusted(span=self._span(tree), op="not", operand=self.expr(tree.children[0]))
 
     def _binary(self, tree: Tree) -> ast.Binary:
         left, op, right = tree.children
-        return ast.Binary(
+        return ast.Binary.trusted(
             span=self._span(tree), op=str(op), left=self.expr(left), right=self.expr(right)
         )
 
     def _logical(self, op: str) -> Callable[[Tree], ast.Binary]:
         def build(tree: Tree) -> ast.Binary:
             left, right = tree.children
-            return ast.Binary(
+            return ast.Binary.trusted(
                 span=self._span(tree), op=op, left=self.expr(left), right=self.expr(right)
             )
 
@@ -322,7 +322,7 @@ class TreeBuilder:
     def _compare(self, tree: Tree) -> ast.Compare:
         operands = tree.children[0::2]
         ops = tree.children[1::2]
-        return ast.Compare(
+        return ast.Compare.trusted(
             span=self._span(tree),
             operands=tuple(self.expr(o) for o in operands),
             ops=tuple(str(o) for o in ops),

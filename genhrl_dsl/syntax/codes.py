@@ -281,8 +281,8 @@ SOURCE_UNREADABLE = define_code(
 ## What it does
 Reports a spec that cannot be read: it does not exist, is a directory, or cannot be opened; and
 an `import` that is absolute, leaves the project folder (the folder of the spec named on the
-command line, or `--root`) through `..` or a symlink, forms a cycle, or nests imports more than
-16 deep. The command line exits with status 2.
+command line, or `--root`) through `..` or a symlink, or forms a cycle. (Imports nested more
+than 16 deep are an input limit, GH006.) The command line exits with status 2.
 
 ## Why is this bad
 Specs are data: an import may only bring in other specs of the same project, so a spec can never

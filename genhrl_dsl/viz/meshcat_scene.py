@@ -91,14 +91,44 @@ def build_viewer_scene(compiled: CompiledScene, robot_mjcf: Path | None) -> View
     mujoco.mj_forward(model, data)
     bounds = _bounds(model, data)
     visuals, visual_geoms, note = _robot_visuals(robot_mjcf, frozenset(compiled.tables.bodies))
-    source = visuals if visuals is not None else model
-    robot_geoms = visual_geoms if visuals is not None else compiled.tables.robot_geoms
+    skipped: list[str] = []
+    if visuals is not None:
+        robot, body_nodes = _robot_nodes(visuals, visual_geoms, "visual", compiled, data, skipped)
+    else:
+        robot, body_nodes = _robot_nodes(model, compiled.tables.robot_geoms, "geom", compiled, data, skipped)
+    object_paths = {f"{OBJECTS}/{_segment(name)}": slots for name, slots in compiled.tables.objects.items()}
+    objects = [
+        node
+        for path, slots in object_paths.items()
+        for node in _shape_node(model, slots.geom, path, _world(data, slots.geom), 0.0, skipped)
+    ]
+    return ViewerScene(
+        nodes=(*robot, *objects, *_world_nodes(compiled, data, bounds, skipped)),
+        body_nodes=body_nodes,
+        free_objects={path: slots.geom for path, slots in object_paths.items() if slots.movable},
+        root_body=compiled.tables.bodies[compiled.tables.root_body],
+        robot_geoms="visual" if visuals is not None else "collision",
+        robot_note=note,
+        bounds=bounds,
+        skipped=tuple(skipped),
+    )
+
+
+def _robot_nodes(
+    source: mujoco.MjModel,
+    geoms_by_body: dict[str, tuple[int, ...]],
+    kind: str,
+    compiled: CompiledScene,
+    data: mujoco.MjData,
+    skipped: list[str],
+) -> tuple[list[SceneNode], dict[str, int]]:
+    """A frame per robot body at the compiled model's body pose, holding the body's geoms of
+    `source` (the compiled model, or the robot's unstripped MJCF) at their local poses."""
+    import mujoco
 
     nodes: list[SceneNode] = []
-    skipped: list[str] = []
     body_nodes: dict[str, int] = {}
-    kind = "visual" if visuals is not None else "geom"
-    for body_name, geoms in robot_geoms.items():
+    for body_name, geoms in geoms_by_body.items():
         body = compiled.tables.bodies[body_name]
         body_path = f"{ROBOT}/{_segment(body_name)}"
         body_nodes[body_path] = body
@@ -107,34 +137,26 @@ def build_viewer_scene(compiled: CompiledScene, robot_mjcf: Path | None) -> View
             label = mujoco.mj_id2name(source, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"{body_name}_{kind}{index}"
             local = pose_matrix(source.geom_pos[geom], source.geom_quat[geom])
             nodes.extend(_shape_node(source, geom, f"{body_path}/{_segment(label)}", local, 0.0, skipped))
+    return nodes, body_nodes
 
-    free_objects: dict[str, int] = {}
-    object_geoms = set()
-    for name, slots in compiled.tables.objects.items():
-        path = f"{OBJECTS}/{_segment(name)}"
-        object_geoms.add(slots.geom)
-        if slots.movable:
-            free_objects[path] = slots.geom
-        world = _matrix(data.geom_xpos[slots.geom], data.geom_xmat[slots.geom].reshape(3, 3))
-        nodes.extend(_shape_node(model, slots.geom, path, world, 0.0, skipped))
 
+def _world_nodes(
+    compiled: CompiledScene, data: mujoco.MjData, bounds: tuple[np.ndarray, np.ndarray], skipped: list[str],
+) -> list[SceneNode]:
+    """The world body's geoms but the objects' (the floor); an infinite plane reaches
+    `FLOOR_MARGIN` past every other geom."""
+    import mujoco
+
+    model = compiled.model
+    objects = {slots.geom for slots in compiled.tables.objects.values()}
+    nodes: list[SceneNode] = []
     for geom in range(model.ngeom):
-        if model.geom_bodyid[geom] == 0 and geom not in object_geoms:
-            label = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"world_geom{geom}"
-            world = _matrix(data.geom_xpos[geom], data.geom_xmat[geom].reshape(3, 3))
-            reach = float(np.max(np.abs(np.stack(bounds)[:, :2] - data.geom_xpos[geom][:2]))) + FLOOR_MARGIN
-            nodes.extend(_shape_node(model, geom, f"{WORLD}/{_segment(label)}", world, reach, skipped))
-
-    return ViewerScene(
-        nodes=tuple(nodes),
-        body_nodes=body_nodes,
-        free_objects=free_objects,
-        root_body=compiled.tables.bodies[compiled.tables.root_body],
-        robot_geoms="visual" if visuals is not None else "collision",
-        robot_note=note,
-        bounds=bounds,
-        skipped=tuple(skipped),
-    )
+        if model.geom_bodyid[geom] != 0 or geom in objects:
+            continue
+        label = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"world_geom{geom}"
+        reach = float(np.max(np.abs(np.stack(bounds)[:, :2] - data.geom_xpos[geom][:2]))) + FLOOR_MARGIN
+        nodes.extend(_shape_node(model, geom, f"{WORLD}/{_segment(label)}", _world(data, geom), reach, skipped))
+    return nodes
 
 
 def node_poses(scene: ViewerScene, data: mujoco.MjData) -> dict[str, Pose]:
@@ -196,6 +218,11 @@ def pose_matrix(position, quaternion) -> np.ndarray:
     rotation = np.empty(9)
     mujoco.mju_quat2Mat(rotation, np.asarray(quaternion, dtype=float))
     return _matrix(position, rotation.reshape(3, 3))
+
+
+def _world(data: mujoco.MjData, geom: int) -> np.ndarray:
+    """A geom's world transform."""
+    return _matrix(data.geom_xpos[geom], data.geom_xmat[geom].reshape(3, 3))
 
 
 def _matrix(position, rotation: np.ndarray) -> np.ndarray:

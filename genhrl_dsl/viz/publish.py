@@ -105,7 +105,8 @@ def _ipv4(host: str) -> str:
     try:
         return socket.getaddrinfo(host, None, socket.AF_INET)[0][4][0]
     except (socket.gaierror, UnicodeError) as error:
-        raise ServeError(f"cannot serve the viewer on {host}: no IPv4 address ({getattr(error, 'strerror', error)})") from None
+        reason = getattr(error, "strerror", None) or error
+        raise ServeError(f"cannot serve the viewer on {host}: no IPv4 address ({reason})") from None
 
 
 def _bridge(host: str, port: int | None):

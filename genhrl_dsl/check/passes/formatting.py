@@ -20,9 +20,10 @@ NON_CANONICAL_FORMAT = define_code(
     "A spec file whose layout differs from what `genhrlc fmt` writes.",
     """
 ## What it does
-Formats each spec file of the program (the spec and its imports) and reports the ones whose text
-differs from the canonical layout, pointing at the first line that differs. The fix replaces the
-file with its formatted text; formatting keeps every comment and never changes the syntax tree.
+Reports (`genhrlc lint` only) each spec file of the program (the spec and its imports) whose
+text differs from what `genhrlc fmt` writes, at the first line that differs, with a safe fix
+that replaces the file with its formatted text. Formatting keeps every comment and never
+changes the syntax tree. Files with syntax errors are not formatted.
 
 ## Why is this bad
 One layout for every spec keeps reviews and diffs about meaning, not whitespace, and gives
@@ -30,16 +31,15 @@ language models a single style to imitate and to be compared against.
 
 ## Example
 ```
-skill walk level 0 { timeout 10 s;
-    success g1.pelvis.pos.x>2 m; }
+genhrl 0.1;
+robot g1 : unitree_g1 {ctrl_dt 0.02 s;}
 ```
 
 ## Use instead
 ```
-skill walk level 0 {
-  timeout 10 s;
-  success g1.pelvis.pos.x > 2 m;
-}
+genhrl 0.1;
+
+robot g1 : unitree_g1 { ctrl_dt 0.02 s; }
 ```
 (`genhrlc fmt FILE` writes this.)
 """,

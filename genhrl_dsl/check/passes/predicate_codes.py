@@ -90,21 +90,23 @@ DWELL_EXCEEDS_TIMEOUT = _code(
     "A success dwell (`for T`) at least as long as the skill's timeout.",
     """
 ## What it does
-Compares the success predicate's dwell, in control steps, with the skill's timeout.
+Compares the success predicate's dwell, in control steps, with the skill's timeout, and
+reports a dwell at least as long.
 
 ## Why is this bad
-The predicate must hold for `T` consecutive steps from at least the first step, but the episode
-ends at the timeout: the skill can never succeed.
+The predicate must hold for `T` consecutive steps, counted from the first step at the earliest,
+but the episode ends at the timeout: the skill can never succeed, and the skills after it never
+get start states.
 
 ## Example
 ```
-success g1.pelvis.pos.x > 3.8 m for 12 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m for 12 s;
 timeout 10 s;
 ```
 
 ## Use instead
 ```
-success g1.pelvis.pos.x > 3.8 m for 1 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m for 1 s;
 timeout 10 s;
 ```
 """, Severity.ERROR)
@@ -115,20 +117,22 @@ TRANSIENT_VELOCITY = _code(
     """
 ## What it does
 Reports a comparison on a velocity (a body's, site's, object's or joint's, linear or angular)
-inside a success or failure predicate that has no dwell.
+inside a success or failure predicate that has no `for` dwell.
 
 ## Why is this bad
 Velocities flicker from one control step to the next (a contact impulse, a footstep): a single
-step over the threshold ends the episode at random.
+step under or over the threshold ends the episode, at random, as a success or a failure.
 
 ## Example
 ```
-success norm(g1.pelvis.vel) < 0.1 m/s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m
+    and norm(g1.pelvis.vel) < 0.2 m/s;
 ```
 
 ## Use instead
 ```
-success norm(g1.pelvis.vel) < 0.1 m/s for 0.5 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m
+    and norm(g1.pelvis.vel) < 0.2 m/s for 0.5 s;
 ```
 """)
 
@@ -138,8 +142,8 @@ SHORT_SUCCESS_DWELL = _code(
     """
 ## What it does
 Reports a primitive skill whose success predicate reads the robot's own state (positions,
-orientations, velocities, joints) and has a dwell under 0.5 s. Predicates on objects and
-contacts alone are exempt: a ball past a line or a wall knocked over stays so.
+orientations, velocities, joints) and has no dwell or one under 0.5 s. Predicates on objects
+and contacts alone are exempt: a ball past a line or a wall knocked over stays so.
 
 ## Why is this bad
 A pose held for a few steps is often a pose passed through: a stumble that briefly satisfies a
@@ -150,12 +154,12 @@ hard-coded 0.005 s step in an environment stepping every 0.02 s, so it really me
 
 ## Example
 ```
-success g1.pelvis.pos.x > block.back.x for 0.1 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m for 0.1 s;
 ```
 
 ## Use instead
 ```
-success g1.pelvis.pos.x > block.back.x for 1 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m for 1 s;
 ```
 """)
 
@@ -178,12 +182,12 @@ alone is not enough: a robot can sit upright on the floor.
 
 ## Example
 ```
-success g1.pelvis.pos.x > 3.8 m for 1 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m for 1 s;
 ```
 
 ## Use instead
 ```
-success g1.pelvis.pos.x > 3.8 m and g1.pelvis.pos.z > 0.6 m for 1 s;
+success g1.pelvis.pos.x > low_wall.back.x + 0.5 m and g1.pelvis.pos.z > 0.6 m for 1 s;
 ```
 """)
 
@@ -199,17 +203,17 @@ every term and gate) reads no y at all.
 
 ## Why is this bad
 "A missing y component in reward and success" is one of the GenHRL paper's hand fixes: the
-robot is rewarded for reaching the object's x anywhere across the arena, beside the small
-sphere instead of behind it.
+robot is rewarded for reaching the object's x anywhere across the arena, beside the block
+instead of in front of it, and the next skill starts from there.
 
 ## Example
 ```
-success abs(g1.pelvis.pos.x - (block.front.x - 0.4 m)) < 0.2 m for 1 s;
+success abs(g1.pelvis.pos.x - (block.front.x - 0.4 m)) < 0.2 m and g1.pelvis.pos.z > 0.6 m for 1 s;
 ```
 
 ## Use instead
 ```
-success abs(g1.pelvis.pos.x - (block.front.x - 0.4 m)) < 0.2 m
+success abs(g1.pelvis.pos.x - (block.front.x - 0.4 m)) < 0.2 m and g1.pelvis.pos.z > 0.6 m
     and abs(g1.pelvis.pos.y - block.pos.y) < 0.3 m for 1 s;
 ```
 """)

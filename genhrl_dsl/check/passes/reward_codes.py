@@ -12,8 +12,9 @@ MISSING_MAIN_TERM = _code(
     "A skill with reward terms but no `main` term, or a primitive skill with no reward at all.",
     """
 ## What it does
-Requires exactly one `main` term in every reward block, and a reward block in every primitive
-(childless) skill.
+Reports a skill whose `reward` block has terms but no `main` term (at the block), and a
+primitive (childless) skill with no `reward` block at all (at its name). Several `main` terms
+are GH302.
 
 ## Why is this bad
 The main term says what the skill is for; the other checks (domination, redundancy) and the
@@ -22,14 +23,14 @@ reward alone: without one, PPO has nothing to climb.
 
 ## Example
 ```
-reward { shape align = -abs(g1.pelvis.pos.y) scale 0.5 m; }
+reward { shape align = -abs(g1.pelvis.pos.y) scale 0.5 m clip [-3, 0] weight 0.2; }
 ```
 
 ## Use instead
 ```
 reward {
   main  approach = -abs(g1.pelvis.pos.x - 2.6 m) scale 1 m clip [-3, 0];
-  shape align    = -abs(g1.pelvis.pos.y) scale 0.5 m weight 0.2;
+  shape align    = -abs(g1.pelvis.pos.y) scale 0.5 m clip [-3, 0] weight 0.2;
 }
 ```
 """, Severity.ERROR)
@@ -186,9 +187,10 @@ ONE_SIDED_LATERAL = _code(
     "A main or shape term monotone in a robot body's lateral position y, without an optimum.",
     """
 ## What it does
-Shifts each lateral coordinate (y) of the robot that a `main` or `shape` term reads a little,
-on sampled states across the arena, and reports a term that only ever rises (or only ever
-falls) with it: the reward keeps pushing the robot sideways.
+Sweeps each lateral coordinate (y) of a robot body, site or centre of mass that a `main` or
+`shape` term reads across its reachable range, on sampled states, and reports a term that only
+ever rises (or only ever falls) along the sweep on at least two states: the reward keeps pushing
+the robot sideways.
 
 ## Why is this bad
 A signed lateral offset, or `min(...)` where `abs` was meant, rewards drifting to one side
