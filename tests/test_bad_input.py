@@ -189,11 +189,6 @@ def test_the_deepest_accepted_sum_passes_every_stage(spec, tmp_path: Path, comma
     assert run.returncode in {0, 1}, output[-2000:]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="limits.MAX_TREE_DEPTH (400) exceeds pydantic's serialisation depth (~250 nested models): "
-    "the IR of a 394-term sum cannot be written as JSON",
-)
 def test_the_deepest_accepted_sum_compiles_to_ir(spec, tmp_path: Path) -> None:
     path = spec(flat_sum_spec(deepest_accepted_sum()))
     run = genhrlc("compile", "--emit", "ir", "-o", tmp_path / "out", path, cwd=tmp_path)

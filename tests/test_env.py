@@ -10,6 +10,7 @@ a 2-core CPU) and shared.
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -19,9 +20,13 @@ import numpy as np
 import pytest
 from mujoco import mjx
 
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", message="JAXopt is no longer maintained", category=DeprecationWarning)
+    from brax.envs.wrappers.training import AutoResetWrapper, VmapWrapper
+
 from genhrl_dsl.check import check_path, ir
 from genhrl_dsl.compile.state import TermInputs
-from genhrl_dsl.env import SceneNotRealisable, SkillEnv, StateBank, build_task, make_env
+from genhrl_dsl.env import CommonFailures, SceneNotRealisable, SkillEnv, StateBank, build_task, make_env
 from genhrl_dsl.env import physics
 from genhrl_dsl.env.observations import heading_rotation, make_observer
 from conftest import requires_g1
@@ -312,6 +317,25 @@ def test_reset_from_a_bank_reproduces_its_entries_exactly(hold) -> None:
     assert drawn == {0, 1, 2}
 
 
+def test_brax_auto_reset_restores_the_first_state_and_the_env_restarts_its_counters(hold) -> None:
+    """Under brax's VmapWrapper and AutoResetWrapper: every episode starts beyond `far` and ends
+    at its first step; the next step still counts from 1, from the restored first state."""
+    qpos = np.asarray(hold.env.tables.keyframe_qpos, np.float32)[None].copy()
+    qpos[0, :2] = FAR
+    bank = StateBank.from_arrays(qpos, np.zeros((1, hold.env.tables.nv)))
+    env = AutoResetWrapper(VmapWrapper(SkillEnv(hold.build, "hold", bank=bank)))
+    actions = jnp.tile(jnp.asarray(FAR) / 2, (2, 1))
+
+    @jax.jit
+    def rollout(keys):
+        return jax.lax.scan(lambda s, _: (env.step(s, actions),) * 2, env.reset(keys), None, length=3)[1]
+
+    states = jax.tree_util.tree_map(np.asarray, rollout(jax.random.split(jax.random.PRNGKey(3), 2)))
+    assert states.done.tolist() == [[1, 1]] * 3 and states.metrics["failure/far"].tolist() == [[1, 1]] * 3
+    assert states.info["elapsed_steps"].tolist() == [[1, 1]] * 3
+    np.testing.assert_array_equal(states.pipeline_state.qpos, np.broadcast_to(qpos, (3, 2, qpos.shape[1])))
+
+
 def test_a_bank_appends_kept_rows_as_a_ring_and_saves_atomically(tmp_path) -> None:
     bank = StateBank.empty(4, 3, 2)
     rows = jnp.arange(15, dtype=jnp.float32).reshape(5, 3)
@@ -337,6 +361,30 @@ def test_a_scene_that_cannot_be_realised_raises_its_diagnostics(tmp_path) -> Non
     with pytest.raises(SceneNotRealisable) as raised:
         make_env(lower(tmp_path, "clash", HOLD_SPEC.replace("crate", "mass_collision")), "hold")
     assert [d.code for d in raised.value.diagnostics] == ["GH804"]
+
+
+def test_common_failures_fall_diverge_and_take_precedence() -> None:
+    """A G1-like robot (root body 1, falls below 0.35 m) at three root heights, with and
+    without the skill's own success and failure firing."""
+    common = CommonFailures(root_body=1, fall_height=0.35, timeout_steps=10)
+    heights = jnp.array([0.3, 0.7, 0.3])
+    body_pos = jnp.zeros((3, 2, 3)).at[:, 1, 2].set(heights)
+    inputs = TermInputs(*(jnp.zeros(3) for _ in TermInputs._fields))._replace(body_pos=body_pos)
+    yes, no = jnp.ones(3, bool), jnp.zeros(3, bool)
+
+    def ending(success, failures, diverged, steps):
+        return jax.vmap(common.ending)(success, failures, inputs, diverged, steps)
+
+    fell = ending(yes, no[:, None], no, jnp.full(3, 10))
+    assert fell.fell.tolist() == [True, False, True] and fell.success.tolist() == [False, True, False]
+    assert not fell.timeout.any() and fell.done.all()
+    failed = ending(yes, jnp.array([[False], [True], [True]]), jnp.array([False, False, True]), jnp.full(3, 4))
+    assert not failed.success.any() and failed.done.all()
+    assert failed.nan.tolist() == [False, False, True] and failed.failures[:, 0].tolist() == [False, True, False]
+    assert failed.fell.tolist() == [True, False, False], "a diverged state reports nan alone"
+    timed = ending(no, no[:, None], no, jnp.array([9, 10, 11]))
+    assert timed.timeout.tolist() == [False, True, False] and timed.fell.tolist() == [True, False, True]
+    assert not CommonFailures(root_body=1, fall_height=0.0, timeout_steps=10).fell(jax.tree_util.tree_map(lambda x: x[0], inputs))
 
 
 # ---------------------------------------------------------------- observation frames

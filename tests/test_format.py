@@ -357,10 +357,10 @@ def test_a_file_with_syntax_errors_is_not_formatted() -> None:
 
 
 def test_deep_expressions_do_not_overflow() -> None:
-    power = " ^ ".join(["x"] * 300)
-    total = " + ".join(["x"] * 350)
+    power = " ^ ".join(["x"] * 120)
+    total = " + ".join(["x"] * 128)  # as deep as the parser accepts (limits.MAX_TREE_DEPTH)
     text = f"genhrl 0.1;\n\nskill a level 0 {{\n  let p = {power};\n  let s = {total};\n}}\n"
-    wrapped_sum = "  let s = x\n" + "      + x\n" * 348 + "      + x;\n"
+    wrapped_sum = "  let s = x\n" + "      + x\n" * 126 + "      + x;\n"
     assert fmt(text) == f"genhrl 0.1;\n\nskill a level 0 {{\n  let p = {power};\n{wrapped_sum}}}\n"
 
 

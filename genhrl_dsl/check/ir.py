@@ -20,7 +20,9 @@ IR_VERSION = 1
 
 
 class IRNode(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # Each validator is built when its class is first used, not at import (a check lowers to a
+    # few of these classes; building all of them, recursive unions included, cost ~30 ms).
+    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
 
 class ExprNode(IRNode):
@@ -252,9 +254,6 @@ class Program(IRNode):
                 return obj
         raise KeyError(name)
 
-
-for _model in (Component, MakeVector, Unary, Binary, Compare, Call, Term, Predicate, Skill, Program):
-    _model.model_rebuild()
 
 
 def program_json_schema() -> dict:

@@ -708,17 +708,24 @@ def training_order(skills: list[ir.Skill], roots: tuple[str, ...]) -> tuple[str,
 
 
 def walk(expr: ir.Expr):
-    """Every node of an IR expression, depth first (iteratively: expressions may be deep)."""
+    """Every node of an IR expression, depth first (iteratively: expressions may be deep).
+
+    Dispatches on the node's class: asking a pydantic model for a field it lacks goes through
+    its `__getattr__` and an exception, which made walking the analysis passes' hot path."""
     stack = [expr]
     while stack:
         node = stack.pop()
         yield node
-        for name in ("operand", "left", "right"):
-            child = getattr(node, name, None)
-            if child is not None:
-                stack.append(child)
-        stack.extend(getattr(node, "args", ()) or ())
-        stack.extend(getattr(node, "elements", ()) or ())
+        kind = type(node)
+        if kind is ir.Binary or kind is ir.Compare:
+            stack.append(node.left)
+            stack.append(node.right)
+        elif kind is ir.Unary or kind is ir.Component:
+            stack.append(node.operand)
+        elif kind is ir.Call:
+            stack.extend(node.args)
+        elif kind is ir.MakeVector:
+            stack.extend(node.elements)
 
 
 def _expression_nodes(skills: list[ir.Skill]) -> int:

@@ -101,6 +101,7 @@ class ContactPair(BaseModel):
 
 def mjx_collides(type1: int, type2: int) -> bool:
     """Whether MJX has a collision function for two `mjtGeom` types."""
+    from genhrl_dsl.compile.mjx_quiet import mjx  # noqa: F401  (imports mjx quietly first)
     from mujoco.mjx._src import collision_driver
 
     return collision_driver.has_collision_fn(*sorted((type1, type2)))
@@ -172,6 +173,7 @@ def contact_layout(model: mujoco.MjModel) -> tuple[ContactSlots, ...]:
     rejects (GH805); a model that disables contacts has no slots.
     """
     import mujoco
+    from genhrl_dsl.compile.mjx_quiet import mjx  # noqa: F401  (imports mjx quietly first)
     from mujoco.mjx._src import collision_driver
 
     if model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CONTACT):

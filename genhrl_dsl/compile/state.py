@@ -30,7 +30,7 @@ import numpy as np
 from genhrl_dsl.compile.lookup import SceneTables
 
 if TYPE_CHECKING:
-    from mujoco import mjx
+    from genhrl_dsl.compile.mjx_quiet import mjx
 
 
 class TermInputs(NamedTuple):
@@ -60,7 +60,7 @@ def gather(tables: SceneTables, data: mjx.Data, action: jax.Array) -> TermInputs
     Positions, velocities and contacts are read as `data` holds them. After `mjx.forward` they
     all describe `data.qpos`/`data.qvel`; after a bare `mjx.step` the kinematic fields (xpos,
     cvel, contacts) still describe the state before the last integration, as in MuJoCo. The
-    skill env keeps its data forward-consistent (`genhrl_dsl.env.skill_env`), so it needs no
+    skill env keeps its data settled (`genhrl_dsl.env.physics`), so it needs no
     extra pass here.
     """
     ang, lin = data.cvel[:, :3], data.cvel[:, 3:]

@@ -50,6 +50,12 @@ class Ending(NamedTuple):
     nan: jax.Array
     timeout: jax.Array
 
+    @classmethod
+    def none(cls, failures: int) -> Ending:
+        """The ending of a step that ended nothing (what metrics read at reset)."""
+        no = jnp.zeros((), bool)
+        return cls(success=no, failures=jnp.zeros((failures,), bool), fell=no, nan=no, timeout=no)
+
     @property
     def failed(self) -> jax.Array:
         return jnp.any(self.failures) | self.fell | self.nan

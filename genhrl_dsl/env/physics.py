@@ -21,7 +21,7 @@ from __future__ import annotations
 from typing import Callable
 
 import jax
-from mujoco import mjx
+from genhrl_dsl.compile.mjx_quiet import mjx
 
 _INTEGRATORS: dict[int, Callable[[mjx.Model, mjx.Data], mjx.Data]] = {
     int(mjx.IntegratorType.EULER): mjx.euler,

@@ -28,8 +28,8 @@ manifest lays them out), `reward` (sum of the terms: each `sign * weight * clip(
   restart the counters. (Do not also wrap in brax's `EpisodeWrapper` with `timeout_steps`: it
   overwrites `truncation` with 0 wherever `done` is already set.)
 
-`metrics`: `reward/<term>` per term, `success`, `failure` (any of the failures below),
-`failure/<name>` per spec failure, `fell`, `nan`, `timeout`; all float32. A non-finite physics
+`metrics`: `reward/<term>` per term, `success`, `failure` (a spec failure, `fell` or `nan`),
+`failure/<name>` per spec failure, `fell`, `nan`, `timeout`; all float32, 0 at reset. A non-finite physics
 state zeroes the observation, the reward and every reward metric and ends the episode with
 `nan`; the diverged `pipeline_state` is kept for inspection (a reset replaces it).
 
@@ -47,7 +47,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
-from mujoco import mjx
+from genhrl_dsl.compile.mjx_quiet import mjx
 
 with warnings.catch_warnings():
     # brax.envs imports its generalized pipeline, which imports the unmaintained jaxopt.
@@ -56,12 +56,13 @@ with warnings.catch_warnings():
 
 from genhrl_dsl.check import ir
 from genhrl_dsl.compile import CompiledScene, Manifest, build_model, make_manifest
-from genhrl_dsl.compile.state import gather
+from genhrl_dsl.compile.lookup import SceneTables
+from genhrl_dsl.compile.state import TermInputs, gather
 from genhrl_dsl.compile.terms import CompiledFunction, compile_predicate, compile_term
 from genhrl_dsl.diagnostics import Diagnostic
 from genhrl_dsl.env import physics
 from genhrl_dsl.env.banks import StateBank
-from genhrl_dsl.env.failures import CommonFailures, advance_dwell, dwell_fired, scrub
+from genhrl_dsl.env.failures import CommonFailures, Ending, advance_dwell, dwell_fired, scrub
 from genhrl_dsl.env.observations import make_observer, observation_sizes
 
 
@@ -145,9 +146,10 @@ class SkillEnv(Env):
 
     def step(self, state: State, action: jax.Array) -> State:
         info = state.info
-        restart = info["ended"] > 0
+        restart = info["ended"] > 0  # the previous step ended the episode: count afresh
         action = jnp.clip(jnp.asarray(action, jnp.float32), -1.0, 1.0)
-        data = physics.control_step(self.model, state.pipeline_state, self.default_ctrl + self.action_scale * action, self.substeps)
+        targets = self.default_ctrl + self.action_scale * action
+        data = physics.control_step(self.model, state.pipeline_state, targets, self.substeps)
         inputs = gather(self.tables, data, action)
         diverged = self.common.diverged(data.qpos, data.qvel)
         steps = jnp.where(restart, 0, info["elapsed_steps"]) + 1
@@ -158,23 +160,14 @@ class SkillEnv(Env):
             failures=dwell_fired(failure_dwell, self.failure_dwell_steps),
             inputs=inputs, diverged=diverged, steps=steps,
         )
-        rewards = scrub({f"reward/{t.name}": term(inputs).astype(jnp.float32) for t, term in zip(self.skill.terms, self.terms)}, diverged)
+        rewards = scrub([term(inputs).astype(jnp.float32) for term in self.terms], diverged)
         done = ending.done.astype(jnp.float32)
-        metrics = {
-            **rewards,
-            "success": ending.success,
-            "failure": ending.failed,
-            **{f"failure/{f.name}": ending.failures[k] for k, f in enumerate(self.skill.failures)},
-            "fell": ending.fell,
-            "nan": ending.nan,
-            "timeout": ending.timeout,
-        }
         return State(
             pipeline_state=data,
             obs=scrub(self.observe(inputs, action), diverged),
-            reward=sum(rewards.values(), jnp.zeros((), jnp.float32)),
+            reward=sum(rewards, jnp.zeros((), jnp.float32)),
             done=done,
-            metrics={name: jnp.asarray(value, jnp.float32) for name, value in metrics.items()},
+            metrics=self._metrics(rewards, ending),
             info={
                 **info,
                 "elapsed_steps": steps.astype(jnp.int32),
@@ -185,6 +178,13 @@ class SkillEnv(Env):
                 "ended": done,
             },
         )
+
+    def _metrics(self, rewards: list[jax.Array], ending: Ending) -> dict[str, jax.Array]:
+        metrics = {f"reward/{term.name}": reward for term, reward in zip(self.skill.terms, rewards)}
+        metrics |= {"success": ending.success, "failure": ending.failed}
+        metrics |= {f"failure/{f.name}": ending.failures[k] for k, f in enumerate(self.skill.failures)}
+        metrics |= {"fell": ending.fell, "nan": ending.nan, "timeout": ending.timeout}
+        return {name: jnp.asarray(value, jnp.float32) for name, value in metrics.items()}
 
     # ------------------------------------------------------------ episode start
 
@@ -203,14 +203,12 @@ class SkillEnv(Env):
         inputs = gather(self.tables, data, action)
         diverged = self.common.diverged(data.qpos, data.qvel)
         zero = jnp.zeros((), jnp.float32)
-        metric_names = [f"reward/{t.name}" for t in self.skill.terms] + ["success", "failure"]
-        metric_names += [f"failure/{f.name}" for f in self.skill.failures] + ["fell", "nan", "timeout"]
         return State(
             pipeline_state=data,
             obs=scrub(self.observe(inputs, action), diverged),
             reward=zero,
             done=zero,
-            metrics={name: zero for name in metric_names},
+            metrics=self._metrics([zero] * len(self.terms), Ending.none(len(self.failures))),
             info={
                 "elapsed_steps": jnp.zeros((), jnp.int32),
                 "success_dwell": jnp.zeros((), jnp.int32),
@@ -227,18 +225,18 @@ class SkillEnv(Env):
         qpos, qvel = self.initial_qpos_qvel(start)
         return self.start_from(qpos, qvel, rng)
 
-    def _success_holds(self, inputs) -> jax.Array:
+    def _success_holds(self, inputs: TermInputs) -> jax.Array:
         if self.success is None:
             return jnp.zeros((), bool)
         return self.success(inputs)
 
-    def _failures_hold(self, inputs) -> jax.Array:
+    def _failures_hold(self, inputs: TermInputs) -> jax.Array:
         return jnp.stack([f(inputs) for f in self.failures]) if self.failures else jnp.zeros((0,), bool)
 
 
-def _noise_scale(robot: ir.Robot, tables) -> np.ndarray:
-    """Per-qpos noise amplitude: `keyframe_noise` on the robot's hinge and slide joints, 0 elsewhere
-    (the root's free joint, ball joints, the objects)."""
+def _noise_scale(robot: ir.Robot, tables: SceneTables) -> np.ndarray:
+    """Per-qpos noise amplitude: `keyframe_noise` (rad, or m for a slide) on the robot's hinge and
+    slide joints, 0 elsewhere (the root's free joint, ball joints, the objects)."""
     scale = np.zeros(tables.nq, np.float32)
     for joint in tables.joints.values():
         if joint.kind in ("hinge", "slide"):
@@ -250,7 +248,10 @@ def _checked_bank(bank: StateBank | None, nq: int, nv: int) -> StateBank | None:
     if bank is None:
         return None
     if bank.qpos.shape[1:] != (nq,) or bank.qvel.shape[1:] != (nv,):
-        raise ValueError(f"the bank holds states of shape {bank.qpos.shape[1:]} / {bank.qvel.shape[1:]}, the model needs ({nq},) / ({nv},)")
+        raise ValueError(
+            f"the bank holds states of shape {bank.qpos.shape[1:]} / {bank.qvel.shape[1:]}, "
+            f"the model needs ({nq},) / ({nv},)"
+        )
     if int(bank.count) < 1:
         raise ValueError("the bank is empty")
     return bank

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterable
 
 from genhrl_dsl.check import CheckResult, check_text
 from genhrl_dsl.diagnostics import Diagnostic, lookup_code
@@ -68,7 +68,7 @@ def document_bytes(text: str) -> bytes | None:
         )
 
 
-def visible(diagnostics) -> tuple[Diagnostic, ...]:
+def visible(diagnostics: Iterable[Diagnostic]) -> tuple[Diagnostic, ...]:
     """What `genhrlc check` shows: everything but the codes only `genhrlc lint` reports."""
     return tuple(d for d in diagnostics if not ((info := lookup_code(d.code)) and info.lint_only))
 

@@ -51,8 +51,12 @@ class LspClient:
         self.stderr_lines: list[str] = []
         self._next_id = 0
         self._write_lock = threading.Lock()
-        threading.Thread(target=self._read_messages, daemon=True).start()
-        threading.Thread(target=self._read_stderr, daemon=True).start()
+        self._readers = [
+            threading.Thread(target=self._read_messages, daemon=True),
+            threading.Thread(target=self._read_stderr, daemon=True),
+        ]
+        for reader in self._readers:
+            reader.start()
 
     # ------------------------------------------------------------ sending
 
@@ -122,13 +126,23 @@ class LspClient:
         """`shutdown`, `exit`, and the server's exit status."""
         self.request("shutdown", None, timeout)
         self.notify("exit")
-        self.process.stdin.close()
-        return self.process.wait(timeout)
+        status = self.process.wait(timeout)
+        self._close_pipes()
+        return status
 
     def kill(self) -> None:
+        """End the server however it is doing, and release the pipes."""
         if self.process.poll() is None:
             self.process.kill()
             self.process.wait()
+        self._close_pipes()
+
+    def _close_pipes(self) -> None:
+        for reader in self._readers:
+            reader.join(timeout=5)
+        for stream in (self.process.stdin, self.process.stdout, self.process.stderr):
+            if not stream.closed:
+                stream.close()
 
     # ------------------------------------------------------------ reader threads
 

@@ -14,6 +14,7 @@ Only the enclosing top-level item is parsed (from the last line that starts with
 
 from __future__ import annotations
 
+import contextlib
 import re
 
 from lark import Token, Tree
@@ -74,10 +75,8 @@ def expected_terminals(prefix: str) -> tuple[frozenset[str], list]:
         errors += 1
         return errors < MAX_RECOVERIES
 
-    try:
+    with contextlib.suppress(UnexpectedInput):
         parser().parse(prefix + END_SENTINEL, on_error=on_error)
-    except UnexpectedInput:
-        pass
     return frozenset(found.get("accepts", ())), found.get("stack", [])
 
 
@@ -128,14 +127,10 @@ def _window(head: str) -> str:
 
 
 def _inside_comment_or_string(head: str) -> bool:
+    """Whether the cursor at the end of `head` is in a comment or an unterminated string."""
     line = head[head.rfind("\n") + 1 :]
-    last = None
-    for last in _COMMENT_OR_STRING.finditer(line):
-        pass
-    if last is None or last.end() < len(line):
-        return False
-    found = last.group()
-    return found.startswith("//") or len(found) == 1 or not found.endswith('"')
+    found = [m.group() for m in _COMMENT_OR_STRING.finditer(line) if m.end() == len(line)]
+    return bool(found) and (found[-1].startswith("//") or len(found[-1]) == 1 or not found[-1].endswith('"'))
 
 
 def _keyword_and_unit_items(accepted: frozenset[str]) -> list[types.CompletionItem]:

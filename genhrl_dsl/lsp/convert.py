@@ -14,7 +14,7 @@ from lsprotocol import types
 
 from genhrl_dsl.cli.fixes import safe_edits
 from genhrl_dsl.diagnostics import Applicability, Diagnostic, Fix, Severity, lookup_code
-from genhrl_dsl.lsp.positions import LineIndex
+from genhrl_dsl.lsp.documents import LineIndex
 from genhrl_dsl.lsp.symbols import SymbolIndex, parents
 from genhrl_dsl.syntax import ast
 

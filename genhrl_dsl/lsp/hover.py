@@ -59,7 +59,7 @@ def describe_occurrence(occurrence: Occurrence, world: World, module: ast.Module
     if kind == "term" and isinstance(occurrence.node, ast.Term):
         return f"**{occurrence.node.term_kind} term** `{name}` of skill `{occurrence.scope}`"
     if kind == "failure":
-        return f"**failure** `{name}` of skill `{occurrence.scope}`: the episode ends, as failed, while it holds"
+        return f"**failure** `{name}` of skill `{occurrence.scope}`: the episode ends as a failure once it holds"
     if kind == "name" and name == "floor":
         return "**floor**: the ground plane (z = 0), for `contact(part, floor)`"
     return None

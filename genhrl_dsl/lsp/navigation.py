@@ -14,7 +14,7 @@ from lsprotocol import types
 from pygls.uris import from_fs_path
 
 from genhrl_dsl.lsp.members import World
-from genhrl_dsl.lsp.positions import LineIndex
+from genhrl_dsl.lsp.documents import LineIndex
 from genhrl_dsl.lsp.symbols import Occurrence
 from genhrl_dsl.robots import RobotResolutionError
 from genhrl_dsl.robots.resolve import read_mjcf

@@ -1,8 +1,10 @@
 """When documents are checked: debounced, one at a time, on a worker thread.
 
-Edits reset a short per-document timer on the event loop; when it fires, the document's URI goes
-to one worker thread, which checks whatever text is current *then*, so a burst of keystrokes
-costs one check, and a check that is overtaken by an edit stops between analysis passes. Results
+The first edit after a quiet spell is checked at once (it is what the user waits for); edits that
+follow within the debounce delay reset a short per-document timer instead, so a burst of
+keystrokes or a multi-cursor edit costs one more check when it ends. Checks go to one worker
+thread, which checks whatever text is current *then*, and a check that is overtaken by an edit
+stops between analysis passes. Results
 go back to the event loop (the only thread that talks to the client), which drops any that no
 longer match the document. The worker is a daemon thread with a large stack: the checker lowers
 expressions recursively and a slow check must not delay the process's exit.
@@ -20,9 +22,9 @@ from typing import Callable
 from genhrl_dsl.lsp.analysis import Analysis, resolve, run_passes
 from genhrl_dsl.lsp.documents import Document, DocumentStore
 
-DEBOUNCE_S = 0.03
-"""Quiet time after an edit before checking: shorter than a keystroke gap, so a pause in typing
-is answered at once, while a paste or a multi-cursor edit (many changes at once) is one check."""
+DEBOUNCE_S = 0.05
+"""Edits closer together than this are one burst, checked when it ends: about the gap between
+keystrokes of fast typing."""
 WORKER_STACK_BYTES = 256 * 1024 * 1024
 
 logger = logging.getLogger(__name__)
@@ -48,6 +50,7 @@ class CheckScheduler:
         self._fail = fail
         self._delay = delay
         self._timers: dict[str, asyncio.TimerHandle] = {}
+        self._last_edit: dict[str, float] = {}
         self._requests: queue.SimpleQueue[tuple[str, bool] | None] = queue.SimpleQueue()
         self._checked: dict[str, Document] = {}
         previous = threading.stack_size()
@@ -61,15 +64,22 @@ class CheckScheduler:
     # ------------------------------------------------------------ event-loop side
 
     def schedule(self, uri: str, *, immediately: bool = False, force: bool = False) -> None:
-        """Check `uri` after the debounce delay (or at once); `force` re-checks an unchanged text
-        (after a save, files the spec names may have changed)."""
+        """Check `uri` now if it was quiet (or `immediately`), else when the burst of edits
+        ends; `force` re-checks an unchanged text (after a save: files the spec names may have
+        changed)."""
+        now = self._loop.time()
+        quiet = now - self._last_edit.get(uri, -self._delay) >= self._delay
+        self._last_edit[uri] = now
         timer = self._timers.pop(uri, None)
         if timer is not None:
             timer.cancel()
-        delay = 0.0 if immediately else self._delay
-        self._timers[uri] = self._loop.call_later(delay, self._enqueue, uri, force)
+        if immediately or (quiet and timer is None):
+            self._enqueue(uri, force)
+        else:
+            self._timers[uri] = self._loop.call_later(self._delay, self._enqueue, uri, force)
 
     def forget(self, uri: str) -> None:
+        self._last_edit.pop(uri, None)
         timer = self._timers.pop(uri, None)
         if timer is not None:
             timer.cancel()

@@ -27,11 +27,10 @@ from genhrl_dsl import __version__
 from genhrl_dsl.lsp.analysis import Analysis, document_bytes
 from genhrl_dsl.lsp.completion import complete
 from genhrl_dsl.lsp.convert import FIX_ALL_KIND, code_actions, document_symbols, internal_error_diagnostic, lsp_diagnostic
-from genhrl_dsl.lsp.documents import Document, DocumentStore
+from genhrl_dsl.lsp.documents import UTF16, Document, DocumentStore, LineIndex
 from genhrl_dsl.lsp.hover import hover_markdown
 from genhrl_dsl.lsp.members import World
 from genhrl_dsl.lsp.navigation import definition_locations, reference_locations
-from genhrl_dsl.lsp.positions import UTF16, LineIndex
 from genhrl_dsl.lsp.scheduler import CheckScheduler
 from genhrl_dsl.lsp.symbols import SymbolIndex
 from genhrl_dsl.robots import RobotTables
@@ -40,6 +39,12 @@ from genhrl_dsl.syntax.format import format_source
 from genhrl_dsl.syntax.parser import parse_bytes, parse_text
 
 logger = logging.getLogger(__name__)
+
+CHECKED = "$/genhrl/checked"
+SYNC_PARSE_LIMIT = 256 * 1024
+"""A request about a text the worker has not analysed yet parses it on the spot, up to this many
+characters (about 6,000 lines); a larger one makes do with the previous analysis, rather than
+hold every request up for seconds."""
 
 
 class GenhrlProtocol(LanguageServerProtocol):
@@ -98,9 +103,9 @@ class GenhrlServer(LanguageServer):
             loop = asyncio.get_running_loop()
             self.scheduler = CheckScheduler(loop, self.documents, self.workspace_root, self.publish, self.check_failed)
 
-    def schedule(self, uri: str, **how) -> None:
+    def schedule(self, uri: str, *, immediately: bool = False, force: bool = False) -> None:
         self.start_checking()
-        self.scheduler.schedule(uri, **how)
+        self.scheduler.schedule(uri, immediately=immediately, force=force)
 
     # ------------------------------------------------------------ results of checks
 
@@ -117,21 +122,28 @@ class GenhrlServer(LanguageServer):
         shown = self.published.get(analysis.uri)
         if not analysis.complete and shown is not None and shown.from_passes:
             return
-        if shown is not None and shown.version == analysis.version and shown.diagnostics == analysis.diagnostics:
-            self.published[analysis.uri] = analysis
-            return
+        unchanged = shown is not None and shown.version == analysis.version and shown.diagnostics == analysis.diagnostics
         self.published[analysis.uri] = analysis
-        lines = LineIndex(analysis.text, self.encoding)
-        diagnostics = [lsp_diagnostic(d, lines, document.uri, document.name) for d in analysis.diagnostics]
-        self.text_document_publish_diagnostics(
-            types.PublishDiagnosticsParams(uri=document.uri, diagnostics=diagnostics, version=document.version)
-        )
+        if not unchanged:
+            lines = LineIndex(analysis.text, self.encoding)
+            diagnostics = [lsp_diagnostic(d, lines, document.uri, document.name) for d in analysis.diagnostics]
+            self.text_document_publish_diagnostics(
+                types.PublishDiagnosticsParams(uri=document.uri, diagnostics=diagnostics, version=document.version)
+            )
+        if analysis.complete:
+            self.announce_checked(document, len(analysis.diagnostics))
+
+    def announce_checked(self, document: Document, problems: int) -> None:
+        """`$/genhrl/checked`: this version's diagnostics are final. Clients may ignore `$/`
+        notifications; tests, the latency benchmark and status bars use it."""
+        self.protocol.notify(CHECKED, {"uri": document.uri, "version": document.version, "diagnostics": problems})
 
     def check_failed(self, document: Document, error: BaseException) -> None:
         self.log_failure(f"checking {document.uri}", error)
         self.text_document_publish_diagnostics(
             types.PublishDiagnosticsParams(uri=document.uri, diagnostics=[internal_error_diagnostic(error)], version=document.version)
         )
+        self.announce_checked(document, 1)
 
     def log_failure(self, what: str, error: BaseException) -> None:
         details = "".join(traceback.format_exception(error))
@@ -144,17 +156,18 @@ class GenhrlServer(LanguageServer):
         document = self.documents.get(uri)
         if document is None:
             return None
-        analysis = self.analyses.get(uri)
-        if analysis is not None and (analysis.version != document.version or analysis.text is not document.text):
-            analysis = None
+        latest = self.analyses.get(uri)
+        analysis = latest if latest is not None and latest.version == document.version and latest.text is document.text else None
         cached = self._views.get(uri)
         if cached is not None and cached[0] is document and cached[1] is analysis:
             return cached[2]
         if analysis is not None:
             module = analysis.module
-        else:
+        elif len(document.text) <= SYNC_PARSE_LIMIT:
             data = document_bytes(document.text)
             module = (parse_bytes(document.name, data) if data is not None else parse_text(document.text, document.name)).module
+        else:
+            module = latest.module if latest is not None else None
         index = SymbolIndex(module)
         built = View(document, LineIndex(document.text, self.encoding), module, index, World.of(index, module, self.tables.get(uri)), analysis)
         self._views[uri] = (document, analysis, built)

@@ -165,9 +165,10 @@ LIMIT_EXCEEDED = define_code(
     "The input is larger or deeper than the compiler accepts.",
     """
 ## What it does
-Refuses input beyond the documented limits (file size 4 MiB, bracket nesting 64, expression
-depth 400, 256 objects, 512 skills, 64 reward terms a skill, 20,000 expression nodes,
-import chains of 16), so a broken or hostile spec cannot exhaust memory or hang the compiler.
+Refuses input beyond the documented limits (file size 4 MiB, 250,000 tokens a file, bracket
+nesting 64, expression depth 128, 256 objects, 512 skills, 64 reward terms a skill, 20,000
+expression nodes, import chains of 16), so a broken or hostile spec cannot exhaust memory, hang
+the compiler or overflow its recursion.
 
 ## Why is this bad
 A spec may come from a language model or another untrusted source: without limits, one file
@@ -176,13 +177,13 @@ refused, and nothing is checked or trained.
 
 ## Example
 ```
-main progress = g1.pelvis.pos.x / 1 m + g1.pelvis.pos.x / 1 m + ...;   // 400 terms
+main progress = g1.pelvis.pos.x / 1 m + g1.pelvis.pos.x / 1 m + ...;   // 200 terms
 ```
 
 ## Use instead
 ```
 let forward = g1.pelvis.pos.x / 1 m;
-main progress = 400 * forward;
+main progress = 200 * forward;
 ```
 Split large specs with `import`; name repeated sub-expressions with `let`.
 """,

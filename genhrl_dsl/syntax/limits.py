@@ -9,8 +9,13 @@ MAX_SOURCE_BYTES = 4 * 1024 * 1024
 MAX_NESTING = 64
 """Deepest nesting of (), [] and {} in one file."""
 
-MAX_TREE_DEPTH = 400
-"""Deepest syntax tree (a chain of 400 binary operators in one expression)."""
+MAX_TOKENS = 250_000
+"""Most tokens (names, numbers, strings, symbols) in one file; counted before parsing."""
+
+MAX_TREE_DEPTH = 128
+"""Deepest expression: nodes on the longest path from an expression to a leaf (a sum of 128
+terms). Keeps the checker's recursion (a few frames a level) and pydantic's serialisation of the
+IR (about 250 nested models) within their bounds, without raising Python's recursion limit."""
 
 MAX_SYNTAX_ERRORS = 25
 """Parsing stops reporting after this many syntax errors in one file."""
