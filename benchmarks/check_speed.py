@@ -2,8 +2,8 @@
 
 Two specs: the standard obstacle course (`specs/obstacle_course.genhrl`, goal <= 0.3 s) and a
 generated spec of about 5,000 lines made of renamed copies of the course's skills (goal <= 2 s).
-Each is checked once to warm the caches (lark's parse tables, the robot's MJCF tables), then
-timed N times; the cold-cache time (a fresh GENHRL_CACHE_DIR) is measured once per spec.
+Each is checked once to warm the caches (lark's parse tables, the robot's MJCF tables, Python's
+bytecode), then timed N times; the cold time (all of them empty) is measured once per spec.
 
     .venv/bin/python benchmarks/check_speed.py            # 9 runs each
     .venv/bin/python benchmarks/check_speed.py --runs 21 --lines 5000 --keep out/
@@ -90,10 +90,35 @@ def generate_large_spec(text: str, target_lines: int) -> str:
 
 
 def environment(cache: Path) -> dict[str, str]:
+    """The checker's environment, its caches under `cache`. Bytecode is cached there too (an
+    installed package has its .pyc files), even where PYTHONDONTWRITEBYTECODE is set, as it is
+    in some sandboxes: else every run would compile the checker's sources again (~60 ms)."""
     env = {**os.environ, "GENHRL_CACHE_DIR": str(cache), "NO_COLOR": "1", "PYTHONPATH": str(REPO)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env["PYTHONPYCACHEPREFIX"] = str(cache / "bytecode")
     if "MENAGERIE_ROOT" not in env and SHARED_MENAGERIE.is_dir():
         env["MENAGERIE_ROOT"] = str(SHARED_MENAGERIE)
     return env
+
+
+_INSTALL_PROBE = """
+import sys, genhrl_dsl
+print(genhrl_dsl.__file__)
+print(",".join(sorted({m for f in sys.meta_path if (m := getattr(f, "__module__", "")).startswith("__editable__")})))
+"""
+
+
+def install_mode(env: dict[str, str]) -> str:
+    """Where the timed process imports genhrl_dsl from, and whether an editable install's import
+    hook (loaded by `site` at every start-up, whatever PYTHONPATH says) is part of the time."""
+    probe = subprocess.run([sys.executable, "-c", _INSTALL_PROBE], env=env, capture_output=True, text=True, timeout=60)
+    if probe.returncode != 0:
+        return "genhrl_dsl does not import: " + (probe.stderr.strip().splitlines() or ["?"])[-1]
+    location, hooks = (probe.stdout.splitlines() + ["", ""])[:2]
+    source = Path(location).parent.parent
+    where = "this checkout" if source == REPO else str(source)
+    hook = f"editable install: its import hook {hooks} runs at start-up" if hooks else "no editable-install hook"
+    return f"genhrl_dsl from {where} (PYTHONPATH); {hook}"
 
 
 def check_once(path: Path, env: dict[str, str]) -> tuple[float, subprocess.CompletedProcess[str]]:
@@ -138,7 +163,9 @@ def main(argv: list[str] | None = None) -> int:
             measure("standard course", STANDARD, arguments.runs, GOAL_STANDARD_S, scratch),
             measure("generated course", large, arguments.runs, GOAL_GENERATED_S, scratch),
         ]
+        mode = install_mode(environment(scratch / "warm-cache"))
     print(f"genhrlc check, fresh process each run, {arguments.runs} warm runs (seconds); python {sys.version.split()[0]}, {os.cpu_count()} CPUs")
+    print(f"{mode}; bytecode cached (PYTHONPYCACHEPREFIX)")
     print(f"{'spec':<24} {'lines':>6} {'median':>8} {'min':>8} {'max':>8} {'cold':>8} {'goal':>6}")
     for timing in timings:
         print(timing.row())

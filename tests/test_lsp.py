@@ -128,6 +128,13 @@ def test_typo_gets_its_code_range_hover_and_a_fix_that_applies(server):
     mark = change(server, uri, 3, [{"range": edits[0]["range"], "text": edits[0]["newText"]}])
     assert final_diagnostics(server, uri, 3, mark) == []
 
+    mark = change(server, uri, 4, [{"range": {"start": start, "end": end}, "text": "blokc"}])
+    assert len(final_diagnostics(server, uri, 4, mark)) == 1
+    mark = server.mark()
+    server.notify("textDocument/didClose", {"textDocument": {"uri": uri}})
+    cleared = server.wait_for("textDocument/publishDiagnostics", lambda p: p["uri"] == uri, after=mark, timeout=TIMEOUT)
+    assert cleared.params["diagnostics"] == []
+
 
 def test_utf16_ranges_after_characters_outside_the_bmp(server):
     uri = (SPECS / "lsp_emoji_case.genhrl").as_uri()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import difflib
 import math
 from typing import TYPE_CHECKING
 
@@ -50,7 +49,7 @@ def lower_call(lowerer: "ExpressionLowerer", node: ast.Call) -> ir.Expr | None:
 
 
 def _call(op: str, args, type_: ValueType, node: ast.Call) -> ir.Expr:
-    return ir.Call(op=op, args=tuple(args), type=type_, span=node.span)
+    return ir.Call.trusted(op=op, args=tuple(args), type=type_, span=node.span)
 
 
 def _scalars(lowerer, node: ast.Call) -> list[ir.Expr] | None:
@@ -190,7 +189,7 @@ def _point(lowerer, node: ast.Expr, function: str) -> ir.Expr | None:
         quantity = "body_pos" if lowered.kind == "body" else "site_pos"
         from genhrl_dsl.check.types import vec3
 
-        return ir.State(quantity=quantity, target=lowered.name, type=vec3(LENGTH), span=node.span)
+        return ir.State.trusted(quantity=quantity, target=lowered.name, type=vec3(LENGTH), span=node.span)
     if not lowered.type.is_vec3 or lowered.type.dimension != LENGTH:
         lowerer.error(codes.BAD_ARGUMENTS, node.span, f"`{function}` needs a position (a 3-vector in m), found {lowered.type.describe()}")
         return None
@@ -235,7 +234,7 @@ def _robot_part(lowerer, node: ast.Expr, function: str) -> "Entity | None":
 
 def _tilt_of(lowerer, part: "Entity", node: ast.Call) -> ir.Expr:
     body = lowerer.scope.robot.root_body if part.kind == "robot" else part.name
-    return ir.Call(op="tilt", args=(ir.State(quantity="body_up", target=body, type=_unit_vec3(), span=part.span),), type=scalar(ANGLE), span=node.span)
+    return ir.Call.trusted(op="tilt", args=(ir.State.trusted(quantity="body_up", target=body, type=_unit_vec3(), span=part.span),), type=scalar(ANGLE), span=node.span)
 
 
 def _unit_vec3() -> ValueType:
@@ -254,11 +253,11 @@ def _upright(lowerer, node: ast.Call):
     limit = lowerer.constant(node.args[1], "the tilt limit of `upright`", ANGLE)
     if part is None or limit is None:
         return None
-    return ir.Compare(op="lt", left=_tilt_of(lowerer, part, node), right=limit, type=BOOL, span=node.span)
+    return ir.Compare.trusted(op="lt", left=_tilt_of(lowerer, part, node), right=limit, type=BOOL, span=node.span)
 
 
 def _contact(lowerer, node: ast.Call):
-    from genhrl_dsl.check.expressions import Entity
+    from genhrl_dsl.check.expressions import Entity, close_matches
 
     part = _robot_part(lowerer, node.args[0], "contact")
     other = lowerer.any(node.args[1])
@@ -270,14 +269,14 @@ def _contact(lowerer, node: ast.Call):
         return None
     robot = lowerer.scope.robot
     if part.kind == "body" and part.name not in robot.collision_bodies:
-        nearest = difflib.get_close_matches(part.name, sorted(robot.collision_bodies), n=3, cutoff=0.4)
+        nearest = close_matches(part.name, sorted(robot.collision_bodies), n=3, cutoff=0.4)
         lowerer.error(
             codes.BAD_ARGUMENTS, node.args[0].span,
             f"body `{part.name}` has no collision geom in the robot's MJCF, so it can never touch anything",
             help=("bodies with collision geoms near it: " + ", ".join(f"`{n}`" for n in nearest)) if nearest else "use a body with a collision geom, or the robot itself",
         )
         return None
-    return ir.Contact(robot_body=None if part.kind == "robot" else part.name, other=other.name, type=BOOL, span=node.span)
+    return ir.Contact.trusted(robot_body=None if part.kind == "robot" else part.name, other=other.name, type=BOOL, span=node.span)
 
 
 _RULES = {

@@ -8,8 +8,6 @@ mistake does not cascade into others.
 
 from __future__ import annotations
 
-import difflib
-import math
 from dataclasses import dataclass
 from typing import Callable, Literal, Sequence
 
@@ -77,7 +75,7 @@ Lowered = ir.Expr | Entity
 
 
 def const(value, type_: ValueType, span: Span | None, literal: bool = False) -> ir.Const:
-    return ir.Const(value=value, type=type_, span=span, literal=literal)
+    return ir.Const.trusted(value=value, type=type_, span=span, literal=literal)
 
 
 def is_zero_literal(node: ir.Expr) -> bool:
@@ -189,7 +187,7 @@ class ExpressionLowerer:
         type_ = vector(len(elements), dim)
         if all(isinstance(e, ir.Const) for e in elements):
             return const(tuple(float(e.value) for e in elements), type_, node.span, literal=all(e.literal for e in elements))
-        return ir.MakeVector(elements=tuple(elements), type=type_, span=node.span)
+        return ir.MakeVector.trusted(elements=tuple(elements), type=type_, span=node.span)
 
     def _name(self, node: ast.NameRef) -> Lowered | None:
         name = node.name
@@ -212,7 +210,7 @@ class ExpressionLowerer:
         return None
 
     def _unknown(self, code, span: Span, message: str, name: str, candidates: Sequence[str], extra: list[str] | None = None) -> None:
-        matches = extra if extra is not None else difflib.get_close_matches(name, candidates, n=3, cutoff=0.6)
+        matches = extra if extra is not None else close_matches(name, candidates, n=3)
         if matches:
             self.error(
                 code, span, message,
@@ -241,7 +239,7 @@ class ExpressionLowerer:
                 return const(base.value[index], type_, span, literal=base.literal)
             if isinstance(base, ir.MakeVector):
                 return base.elements[index]
-            return ir.Component(operand=base, index=index, type=type_, span=span)
+            return ir.Component.trusted(operand=base, index=index, type=type_, span=span)
         options = COMPONENTS if base.type.is_vec3 else ()
         self._unknown(codes.UNKNOWN_ATTRIBUTE, node.name.span, f"{base.type.describe()} has no attribute `{attribute}`", attribute, options)
         return None
@@ -260,19 +258,19 @@ class ExpressionLowerer:
             self._unknown(
                 codes.UNKNOWN_ROBOT_PART, node.name.span,
                 f"`{attribute}` is not a body, site, joint or attribute of robot `{robot.name}`",
-                attribute, (), extra=robot.suggestions(attribute) or difflib.get_close_matches(attribute, ROBOT_ATTRIBUTES, n=2),
+                attribute, (), extra=robot.suggestions(attribute) or close_matches(attribute, ROBOT_ATTRIBUTES, n=2),
             )
             return None
         if base.kind == "body" and attribute in PART_ATTRIBUTES:
             quantity = {"pos": "body_pos", "vel": "body_vel", "angvel": "body_angvel", "up": "body_up", "forward": "body_forward"}[attribute]
-            return ir.State(quantity=quantity, target=base.name, type=_PART_TYPES[attribute], span=span)
+            return ir.State.trusted(quantity=quantity, target=base.name, type=_PART_TYPES[attribute], span=span)
         if base.kind == "site" and attribute in SITE_ATTRIBUTES:
             quantity = {"pos": "site_pos", "vel": "site_vel"}[attribute]
-            return ir.State(quantity=quantity, target=base.name, type=_PART_TYPES[attribute], span=span)
+            return ir.State.trusted(quantity=quantity, target=base.name, type=_PART_TYPES[attribute], span=span)
         if base.kind == "joint" and attribute in JOINT_ATTRIBUTES:
             slide = base.name in self.scope.robot.slide_joints
             dim = (LENGTH if slide else ANGLE) if attribute == "pos" else (VELOCITY if slide else ANGULAR_VELOCITY)
-            return ir.State(quantity=f"joint_{attribute}", target=base.name, type=scalar(dim), span=span)
+            return ir.State.trusted(quantity=f"joint_{attribute}", target=base.name, type=scalar(dim), span=span)
         if base.kind == "object" and attribute in OBJECT_ATTRIBUTES:
             return self._object_attribute(self.scope.objects[base.name], attribute, span, node.name.span)
         options = {"body": PART_ATTRIBUTES, "site": SITE_ATTRIBUTES, "joint": JOINT_ATTRIBUTES, "object": OBJECT_ATTRIBUTES, "floor": ()}[base.kind]
@@ -283,7 +281,7 @@ class ExpressionLowerer:
         robot = self.scope.robot
         assert robot is not None
         if attribute in ("pos", "vel", "up"):
-            return ir.State(quantity=f"body_{attribute}", target=robot.root_body, type=_PART_TYPES[attribute], span=span)
+            return ir.State.trusted(quantity=f"body_{attribute}", target=robot.root_body, type=_PART_TYPES[attribute], span=span)
         slides = robot.n_joints > 0 and robot.slide_joints >= robot.actuated_joints
         types = {
             "action": vector(robot.nu),
@@ -292,7 +290,7 @@ class ExpressionLowerer:
             "com": vec3(LENGTH),
             "com_vel": vec3(VELOCITY),
         }
-        return ir.State(quantity=f"robot_{attribute}", type=types[attribute], span=span)
+        return ir.State.trusted(quantity=f"robot_{attribute}", type=types[attribute], span=span)
 
     def _object_attribute(self, geometry: ObjectGeometry, attribute: str, span: Span, name_span: Span) -> ir.Expr | None:
         obj = geometry.object
@@ -314,18 +312,18 @@ class ExpressionLowerer:
             type_ = vec3(VELOCITY if attribute == "vel" else ANGULAR_VELOCITY)
             if static:
                 return const((0.0, 0.0, 0.0), type_, span)
-            return ir.State(quantity=f"object_{attribute}", target=obj.name, type=type_, span=span)
+            return ir.State.trusted(quantity=f"object_{attribute}", target=obj.name, type=type_, span=span)
         if attribute == "up":
             if static:
                 return const(geometry.up, vec3(), span)
-            return ir.State(quantity="object_up", target=obj.name, type=vec3(), span=span)
+            return ir.State.trusted(quantity="object_up", target=obj.name, type=vec3(), span=span)
         offset = geometry.face_offset(attribute)
         if static:
             return const(tuple(p + o for p, o in zip(obj.pos, offset)), vec3(LENGTH), span)
-        position = ir.State(quantity="object_pos", target=obj.name, type=vec3(LENGTH), span=span)
+        position = ir.State.trusted(quantity="object_pos", target=obj.name, type=vec3(LENGTH), span=span)
         if attribute == "pos":
             return position
-        return ir.Binary(op="add", left=position, right=const(offset, vec3(LENGTH), span), type=vec3(LENGTH), span=span)
+        return ir.Binary.trusted(op="add", left=position, right=const(offset, vec3(LENGTH), span), type=vec3(LENGTH), span=span)
 
     def _call(self, node: ast.Call) -> ir.Expr | None:
         from genhrl_dsl.check.calls import lower_call
@@ -339,14 +337,14 @@ class ExpressionLowerer:
                 return None
             if isinstance(operand, ir.Const):
                 return const(not operand.value, BOOL, node.span)
-            return ir.Unary(op="not", operand=operand, type=BOOL, span=node.span)
+            return ir.Unary.trusted(op="not", operand=operand, type=BOOL, span=node.span)
         operand = self.number(node.operand, f"the operand of unary `{node.op}`")
         if operand is None or node.op == "+":
             return operand
         if isinstance(operand, ir.Const):
             value = tuple(-v for v in operand.value) if isinstance(operand.value, tuple) else -operand.value
             return const(value, operand.type, node.span, literal=operand.literal)
-        return ir.Unary(op="neg", operand=operand, type=operand.type, span=node.span)
+        return ir.Unary.trusted(op="neg", operand=operand, type=operand.type, span=node.span)
 
     def _binary(self, node: ast.Binary) -> ir.Expr | None:
         from genhrl_dsl.check.operators import lower_binary
@@ -366,6 +364,13 @@ _PART_TYPES = {
     "up": vec3(),
     "forward": vec3(),
 }
+
+
+def close_matches(word: str, candidates: Sequence[str], n: int, cutoff: float = 0.6) -> list[str]:
+    """`difflib.get_close_matches`, imported only when a name is wrong (a clean check never is)."""
+    import difflib
+
+    return difflib.get_close_matches(word, candidates, n=n, cutoff=cutoff)
 
 
 def _plain_number(node: ast.Expr) -> float | None:

@@ -7,21 +7,22 @@ objects folded into constants. `genhrlc compile --emit ir` writes a `Program` as
 so a compiled term or a NaN can point back at its spec line.
 """
 
-from __future__ import annotations
-
+# Annotations are evaluated eagerly (no `from __future__ import annotations`): as strings, pydantic
+# would compile each one when the classes are made, a noticeable part of `genhrlc check`'s start-up.
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field
 
 from genhrl_dsl.check.types import ValueType
 from genhrl_dsl.diagnostics import Span
+from genhrl_dsl.diagnostics.model import ValueModel
 
 IR_VERSION = 1
 
 
-class IRNode(BaseModel):
-    # Each validator is built when its class is first used, not at import (a check lowers to a
-    # few of these classes; building all of them, recursive unions included, cost ~30 ms).
+class IRNode(ValueModel):
+    # The checker builds nodes with `trusted`, so `genhrlc check` never builds a validator of the
+    # IR (`defer_build`: one is built when a program is validated or written as JSON).
     model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
 
@@ -253,7 +254,6 @@ class Program(IRNode):
             if obj.name == name:
                 return obj
         raise KeyError(name)
-
 
 
 def program_json_schema() -> dict:

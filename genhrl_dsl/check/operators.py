@@ -31,7 +31,7 @@ def lower_binary(lowerer: "ExpressionLowerer", node: ast.Binary) -> ir.Expr | No
         if isinstance(left, ir.Const) and isinstance(right, ir.Const):
             value = (left.value and right.value) if node.op == "and" else (left.value or right.value)
             return const(bool(value), BOOL, node.span)
-        return ir.Binary(op=node.op, left=left, right=right, type=BOOL, span=node.span)
+        return ir.Binary.trusted(op=node.op, left=left, right=right, type=BOOL, span=node.span)
     left = lowerer.number(node.left, f"the left operand of `{node.op}`")
     right = lowerer.number(node.right, f"the right operand of `{node.op}`")
     if left is None or right is None:
@@ -44,7 +44,7 @@ def lower_binary(lowerer: "ExpressionLowerer", node: ast.Binary) -> ir.Expr | No
         folded = _fold(op, left.value, right.value)
         if folded is not None:
             return const(folded, type_, node.span, literal=left.literal and right.literal)
-    return ir.Binary(op=op, left=left, right=right, type=type_, span=node.span)
+    return ir.Binary.trusted(op=op, left=left, right=right, type=type_, span=node.span)
 
 
 def _arithmetic_type(lowerer, node: ast.Binary, op: str, left: ir.Expr, right: ir.Expr) -> ValueType | None:
@@ -149,7 +149,7 @@ def lower_compare(lowerer: "ExpressionLowerer", node: ast.Compare) -> ir.Expr | 
         if isinstance(left, ir.Const) and isinstance(right, ir.Const):
             pair: ir.Expr = const(bool(_PY_COMPARE[code](left.value, right.value)), BOOL, span)
         else:
-            pair = ir.Compare(op=code, left=left, right=right, type=BOOL, span=span)
-        result = pair if result is None else ir.Binary(op="and", left=result, right=pair, type=BOOL, span=node.span)
+            pair = ir.Compare.trusted(op=code, left=left, right=right, type=BOOL, span=span)
+        result = pair if result is None else ir.Binary.trusted(op="and", left=result, right=pair, type=BOOL, span=node.span)
     return result
 

@@ -7,16 +7,14 @@ passes in `passes/` then reason about the resulting program.
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from genhrl_dsl.check import codes, ir
-from genhrl_dsl.check.expressions import ExpressionLowerer, RobotScope, Scope, const, is_zero_literal
+from genhrl_dsl.check.expressions import Entity, ExpressionLowerer, RobotScope, Scope, is_zero_literal
 from genhrl_dsl.check.geometry import ObjectGeometry, euler_to_quat
 from genhrl_dsl.check.robustness import robustness
-from genhrl_dsl.check.types import scalar, vec3
 from genhrl_dsl.check.units import ANGLE, DIMENSIONLESS, LENGTH, MASS, TIME
 from genhrl_dsl.diagnostics import Diagnostic, Span
 from genhrl_dsl.robots.binding import RobotBinding, binding_for_mjcf, get_binding, BINDINGS
@@ -99,6 +97,7 @@ class ProgramBuilder:
         self.scope = Scope(robot=None, objects={}, broken_objects=set(), lets={})
         self.lowerer = ExpressionLowerer(self.scope, self.diagnostics)
         self.ctrl_dt = DEFAULT_CTRL_DT
+        self.measures = TreeMeasures()
 
     def items(self, kind: type):
         return [item for module in self.modules for item in module.items if isinstance(item, kind)]
@@ -207,7 +206,7 @@ class ProgramBuilder:
             value = self.lowerer.constant(fields["keyframe_noise"].value, "`keyframe_noise`", ANGLE)
             noise = _positive(self.lowerer, value, "`keyframe_noise`", fields["keyframe_noise"].span, allow_zero=True)
             noise = DEFAULT_KEYFRAME_NOISE if noise is None else noise
-        return ir.Robot(
+        return ir.Robot.trusted(
             name=decl.name.name,
             binding=binding.id,
             mjcf_path=tables.mjcf_path,
@@ -268,7 +267,7 @@ class ProgramBuilder:
                     continue
                 objects.append(lowered)
                 self.scope.objects[decl.name.name] = ObjectGeometry(lowered)
-        return ir.Scene(name=name, objects=tuple(objects))
+        return ir.Scene.trusted(name=name, objects=tuple(objects))
 
     def _object(self, decl: ast.ObjectDecl) -> ir.SceneObject | None:
         shape = decl.shape
@@ -343,7 +342,7 @@ class ProgramBuilder:
             size = (2 * radius, 2 * radius, (length or 0.0) + (2 * radius if shape == "capsule" else 0.0)) if shape != "sphere" else (2 * radius,) * 3
             if shape == "cylinder":
                 size = (2 * radius, 2 * radius, length)
-        return ir.SceneObject(
+        return ir.SceneObject.trusted(
             name=decl.name.name,
             shape=shape,
             size=tuple(size),
@@ -381,7 +380,7 @@ class ProgramBuilder:
                     successes = _integer(self.diagnostics, budget.successes, "a success budget", 1) or successes
         if base is None and max_steps is None:
             max_steps = DEFAULT_MAX_STEPS
-        return ir.TrainConfig(envs=envs, max_steps=max_steps, target_successes=successes, seed=seed)
+        return ir.TrainConfig.trusted(envs=envs, max_steps=max_steps, target_successes=successes, seed=seed)
 
     # ------------------------------------------------------------ skills
 
@@ -442,13 +441,13 @@ class ProgramBuilder:
                     self.lowerer._unknown(codes.UNKNOWN_NAME, child.span, f"unknown skill `{child.name}`", child.name, list(self.context.skill_decls))
                 else:
                     children.append(child.name)
-        init = ir.Initiation(kind="default")
+        init = ir.Initiation.trusted(kind="default")
         for stmt in _statements(decl, ast.Init)[:1]:
             if stmt.after is not None:
                 if stmt.after.name not in self.context.skill_decls:
                     self.lowerer._unknown(codes.UNKNOWN_NAME, stmt.after.span, f"unknown skill `{stmt.after.name}`", stmt.after.name, list(self.context.skill_decls))
                 else:
-                    init = ir.Initiation(kind="after", after=stmt.after.name)
+                    init = ir.Initiation.trusted(kind="after", after=stmt.after.name)
         self.scope.lets = {}
         for stmt in _statements(decl, ast.Let):
             clash = stmt.name.name in self.scope.lets or stmt.name.name in self.scope.objects or (self.scope.robot and stmt.name.name == self.scope.robot.name)
@@ -456,7 +455,8 @@ class ProgramBuilder:
                 self.diagnostics.append(codes.DUPLICATE_DEFINITION.at(stmt.name.span, f"`let {stmt.name.name}` shadows an existing name"))
                 continue
             # A `let` that fails to lower stays bound (to None), so its uses do not report it again.
-            self.scope.lets[stmt.name.name] = self.lowerer.any(stmt.value)
+            value = self.lowerer.any(stmt.value)
+            self.scope.lets[stmt.name.name] = value if isinstance(value, Entity) else self.bounded(value, stmt.value.span)
         success = None
         for stmt in _statements(decl, ast.Success)[:1]:
             success = self.predicate("success", stmt.predicate, stmt.dwell, stmt.span)
@@ -493,7 +493,7 @@ class ProgramBuilder:
         self.scope.lets = {}
         if level is None:
             return None
-        return ir.Skill(
+        return ir.Skill.trusted(
             name=name,
             level=level,
             parent=parents.get(name),
@@ -509,8 +509,29 @@ class ProgramBuilder:
             span=decl.span,
         )
 
+    def bounded(self, expr: ir.Expr | None, span: Span) -> ir.Expr | None:
+        """`expr`, or None (and GH006) when it is too deep or too large once `let`s are substituted
+        and comparison chains expanded: the passes after this recurse over it."""
+        if expr is None:
+            return None
+        nodes, depth = self.measures.of(expr)
+        if depth > limits.MAX_TREE_DEPTH:
+            problem = f"nested more than {limits.MAX_TREE_DEPTH} levels deep"
+        elif nodes > limits.MAX_EXPRESSION_NODES:
+            problem = f"made of more than {limits.MAX_EXPRESSION_NODES:,} nodes"
+        else:
+            return expr
+        self.diagnostics.append(
+            LIMIT_EXCEEDED.at(
+                span, f"this expression is {problem} once `let`s are substituted and comparison chains expanded",
+                help="each use of a `let` copies its expression, and `a < b < c` is `a < b and b < c`: "
+                "build it from fewer, shallower parts",
+            )
+        )
+        return None
+
     def predicate(self, name: str, node: ast.Expr, dwell_node: ast.Expr | None, span: Span) -> ir.Predicate | None:
-        expr = self.lowerer.predicate(node)
+        expr = self.bounded(self.lowerer.predicate(node), node.span)
         dwell, dwell_steps = 0.0, 0
         if dwell_node is not None:
             duration = self.duration(dwell_node, "a `for` dwell")
@@ -518,7 +539,7 @@ class ProgramBuilder:
                 dwell, dwell_steps = duration
         if expr is None:
             return None
-        return ir.Predicate(name=name, expr=expr, dwell=dwell, dwell_steps=dwell_steps, span=span)
+        return ir.Predicate.trusted(name=name, expr=expr, dwell=dwell, dwell_steps=dwell_steps, span=span)
 
     def terms(self, decl: ast.SkillDecl, success: ir.Predicate | None) -> list[ir.Term]:
         items = [item for reward in _statements(decl, ast.Reward)[:1] for item in reward.items]
@@ -572,7 +593,7 @@ class ProgramBuilder:
             else:
                 out["clip"] = tuple(value.value)
         if "when" in mods:
-            gate = self.lowerer.predicate(mods["when"].value)
+            gate = self.bounded(self.lowerer.predicate(mods["when"].value), mods["when"].value.span)
             if gate is None:
                 ok = False
             out["when"] = gate
@@ -587,6 +608,7 @@ class ProgramBuilder:
                                         help="take a component (`.x`), `norm(...)` or `sum_sq(...)`")
             )
             value = None
+        value = self.bounded(value, item.value.span)
         mods = self.modifiers(item, value.type.dimension if value else None)
         if value is None or mods is None:
             return None
@@ -604,7 +626,7 @@ class ProgramBuilder:
                 )
             )
             return None
-        return ir.Term(
+        return ir.Term.trusted(
             name=item.name.name,
             kind=item.term_kind,
             sign=-1 if item.term_kind == "penalty" else 1,
@@ -625,7 +647,7 @@ class ProgramBuilder:
             return None
         if "scale" in mods["mods"]:
             self.diagnostics.append(codes.MISPLACED_FIELD.at(mods["mods"]["scale"].key.span, "`auto_shape` normalises each comparison itself; `scale` has no effect"))
-        return ir.Term(
+        return ir.Term.trusted(
             name="auto_shape",
             kind="shape",
             sign=1,
@@ -651,11 +673,11 @@ class ProgramBuilder:
         if robot is None:
             return None
         skills = self.skills(global_train)
-        if _expression_nodes(skills) > limits.MAX_EXPRESSION_NODES:
+        if sum(self.measures.of(expr)[0] for skill in skills for expr in _skill_expressions(skill)) > limits.MAX_EXPRESSION_NODES:
             self.diagnostics.append(LIMIT_EXCEEDED.at(self.modules[0].span, f"the program has more than {limits.MAX_EXPRESSION_NODES:,} expression nodes"))
             return None
         roots = tuple(s.name for s in skills if s.parent is None)
-        return ir.Program(
+        return ir.Program.trusted(
             language_version=header.version if header else "",
             sources=tuple(m.span.file for m in self.modules),
             robot=robot,
@@ -707,33 +729,60 @@ def training_order(skills: list[ir.Skill], roots: tuple[str, ...]) -> tuple[str,
     return tuple(order)
 
 
-def walk(expr: ir.Expr):
-    """Every node of an IR expression, depth first (iteratively: expressions may be deep).
+def operands(node: ir.Expr) -> tuple[ir.Expr, ...]:
+    """The direct sub-expressions of an IR node. Dispatches on the node's class: asking a pydantic
+    model for a field it lacks goes through its `__getattr__` and an exception, which is slow."""
+    kind = type(node)
+    if kind is ir.Binary or kind is ir.Compare:
+        return (node.left, node.right)
+    if kind is ir.Unary or kind is ir.Component:
+        return (node.operand,)
+    if kind is ir.Call:
+        return node.args
+    if kind is ir.MakeVector:
+        return node.elements
+    return ()
 
-    Dispatches on the node's class: asking a pydantic model for a field it lacks goes through
-    its `__getattr__` and an exception, which made walking the analysis passes' hot path."""
+
+def walk(expr: ir.Expr):
+    """Every node of an IR expression, depth first (iteratively: expressions may be deep)."""
     stack = [expr]
     while stack:
         node = stack.pop()
         yield node
-        kind = type(node)
-        if kind is ir.Binary or kind is ir.Compare:
-            stack.append(node.left)
-            stack.append(node.right)
-        elif kind is ir.Unary or kind is ir.Component:
-            stack.append(node.operand)
-        elif kind is ir.Call:
-            stack.extend(node.args)
-        elif kind is ir.MakeVector:
-            stack.extend(node.elements)
+        stack.extend(operands(node))
 
 
-def _expression_nodes(skills: list[ir.Skill]) -> int:
-    total = 0
-    for skill in skills:
-        for expr in _skill_expressions(skill):
-            total += sum(1 for _ in walk(expr))
-    return total
+class TreeMeasures:
+    """Node count and depth of IR expressions as trees, where a `let` used twice counts twice.
+
+    Memoised per node (by identity; an entry keeps its node alive so the id is not reused), so
+    `let`s that each use the one before twice cost their few distinct nodes, not their 2^n paths.
+    """
+
+    def __init__(self) -> None:
+        self._known: dict[int, tuple[int, int, ir.Expr]] = {}
+
+    def of(self, expr: ir.Expr) -> tuple[int, int]:
+        """(nodes, depth) of `expr`; computed iteratively, children before their parent."""
+        known = self._known
+        stack = [expr]
+        while stack:
+            node = stack[-1]
+            if id(node) in known:
+                stack.pop()
+                continue
+            children = operands(node)
+            pending = [child for child in children if id(child) not in known]
+            if pending:
+                stack.extend(pending)
+                continue
+            stack.pop()
+            nodes = 1 + sum(known[id(child)][0] for child in children)
+            depth = 1 + max((known[id(child)][1] for child in children), default=0)
+            known[id(node)] = (nodes, depth, node)
+        nodes, depth, _ = known[id(expr)]
+        return nodes, depth
 
 
 def _skill_expressions(skill: ir.Skill):

@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict
-
 from genhrl_dsl.check.units import DIMENSIONLESS, Dim, describe
+from genhrl_dsl.diagnostics.model import ValueModel
 
 
-class ValueType(BaseModel):
+class ValueType(ValueModel):
     """`kind` is what the value is; `size` the vector length (1 for scalars and booleans)."""
 
-    model_config = ConfigDict(frozen=True)
+    # The helpers below build it with `trusted`: their arguments are typed already.
 
     kind: Literal["scalar", "vector", "bool"]
     size: int = 1
@@ -27,7 +27,7 @@ class ValueType(BaseModel):
         return self.kind == "vector" and self.size == 3
 
     def with_dim(self, dim: Dim) -> "ValueType":
-        return ValueType(kind=self.kind, size=self.size, dim=tuple(dim))
+        return ValueType.trusted(kind=self.kind, size=self.size, dim=tuple(dim))
 
     def describe(self) -> str:
         if self.kind == "bool":
@@ -38,15 +38,17 @@ class ValueType(BaseModel):
         return f"a {self.size}-vector ({unit})"
 
 
-BOOL = ValueType(kind="bool")
+BOOL = ValueType.trusted(kind="bool")
 
 
+@functools.cache
 def scalar(dim: Dim = DIMENSIONLESS) -> ValueType:
-    return ValueType(kind="scalar", dim=tuple(dim))
+    return ValueType.trusted(kind="scalar", dim=tuple(dim))
 
 
+@functools.cache
 def vector(size: int, dim: Dim = DIMENSIONLESS) -> ValueType:
-    return ValueType(kind="vector", size=size, dim=tuple(dim))
+    return ValueType.trusted(kind="vector", size=size, dim=tuple(dim))
 
 
 def vec3(dim: Dim = DIMENSIONLESS) -> ValueType:

@@ -7,24 +7,41 @@ Python traceback: an unexpected exception is reported as an internal error in on
 
 from __future__ import annotations
 
+import gc
 import sys
 
 from genhrl_dsl.cli.app import build_parser
 
 EXIT_OK, EXIT_ERRORS, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 
-RECURSION_LIMIT = 10_000
-"""The checker lowers expressions recursively, several frames a level; the parser admits
-expressions `limits.MAX_TREE_DEPTH` deep, more than Python's default limit of 1,000 frames."""
-
 
 def main(argv: list[str] | None = None) -> int:
-    sys.setrecursionlimit(max(sys.getrecursionlimit(), RECURSION_LIMIT))
-    parser = build_parser()
+    """Run one command; `argv` None means the process's own arguments (`genhrlc ...`).
+
+    Start-up imports (pydantic's and ours) allocate only what they keep, so the cyclic collector
+    is paused while they run. As the program, what they made is then frozen out of every later
+    collection, and so is what the command made, out of the collection at exit."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        parser = build_parser()
+    finally:
+        if argv is None:
+            gc.freeze()
+        if enabled:
+            gc.enable()
+    code = _run(parser, argv)
+    if argv is None:
+        gc.freeze()
+    return code
+
+
+def _run(parser, argv: list[str] | None) -> int:
     try:
         arguments = parser.parse_args(argv)
     except SystemExit as exit_:
         return int(exit_.code or 0) and EXIT_USAGE
+    arguments.as_program = argv is None
     try:
         return arguments.handler(arguments)
     except KeyboardInterrupt:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import difflib
 import gc
 import json
 import os
@@ -41,23 +40,28 @@ def _exit_code(diagnostics: list[Diagnostic]) -> int:
 
 
 @contextlib.contextmanager
-def _no_cycle_collection():
+def _no_cycle_collection(*, freeze: bool):
     """The checker frees what it builds by reference counting alone; the cyclic collector would
-    only walk its many small objects (the parse tree, the syntax tree, the IR) again and again,
-    a fifth of the time of a large check. A short-lived command can leave it off meanwhile."""
+    only walk its many small objects (the syntax tree, the IR, sampled states) again and again,
+    a fifth of the time of a large check. A short-lived command can leave it off meanwhile.
+
+    With `freeze` (a process about to exit), what was built is then kept out of every later
+    collection: re-enabled, the collector would walk all of it at the next allocation."""
     enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
+        if freeze:
+            gc.freeze()
         if enabled:
             gc.enable()
 
 
 def _check_path(path: Path, arguments, *, lint: bool = False):
-    from genhrl_dsl.check import check_path
+    with _no_cycle_collection(freeze=arguments.as_program):
+        from genhrl_dsl.check import check_path
 
-    with _no_cycle_collection():
         return check_path(path, root=_root(arguments), lint=lint)
 
 
@@ -125,6 +129,8 @@ def lint(arguments: argparse.Namespace) -> int:
 
 
 def fmt(arguments: argparse.Namespace) -> int:
+    import difflib
+
     from genhrl_dsl.atomic import write_atomic
     from genhrl_dsl.check.sources import display_name, read_spec
     from genhrl_dsl.diagnostics.render import render_text
@@ -228,6 +234,8 @@ def review(arguments: argparse.Namespace) -> int:
 
 
 def explain(arguments: argparse.Namespace) -> int:
+    import difflib
+
     from genhrl_dsl.diagnostics import lookup_code
 
     codes = _every_code()

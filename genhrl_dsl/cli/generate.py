@@ -9,10 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import shlex
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -150,6 +147,11 @@ def _ask(question: str) -> str | None:
 
 
 def _edit(text: str) -> str:
+    # Imported here: `genhrlc`'s parser imports this module for every command, `check` included.
+    import shlex
+    import subprocess
+    import tempfile
+
     editor = shlex.split(os.environ.get("VISUAL") or os.environ.get("EDITOR") or "vi")
     with tempfile.TemporaryDirectory(prefix="genhrlc-review-") as folder:
         path = Path(folder) / "spec.genhrl"

@@ -1,11 +1,56 @@
-"""The Diagnostic value type, after ruff's: code, severity, message, labelled spans, help, fix."""
+"""The Diagnostic value type, after ruff's: code, severity, message, labelled spans, help, fix.
+
+Also `ValueModel`, the base of the project's immutable data (spans, diagnostics, the syntax tree,
+the IR, robot tables): a clean `genhrlc check` builds all of it with `trusted` and so never
+builds a pydantic validator, whose first one costs ~25 ms (pydantic's plugin discovery and lazy
+imports) besides each model's own.
+"""
 
 from __future__ import annotations
 
+import functools
 from enum import Enum
-from typing import Iterable
+from typing import Any, Iterable
 
 from pydantic import BaseModel, ConfigDict
+from typing_extensions import Self
+
+_set_slot = object.__setattr__
+
+
+class ValueModel(BaseModel):
+    """A frozen model whose validator is built on first validation, not when the class is made."""
+
+    model_config = ConfigDict(frozen=True, defer_build=True)
+
+    @classmethod
+    def trusted(cls, **fields: Any) -> Self:
+        """A model from values already of the declared types, without validating them again.
+
+        For code that builds from typed parts (tokens the grammar matched, lowered operands, a
+        cache this package wrote): the result is the one `cls(**fields)` would give, with the
+        same field order, defaults and set fields, at a fraction of the cost.
+        """
+        defaults, factories = _defaults(cls)
+        values = {name: fields.get(name, default) for name, default in defaults}
+        for name, factory in factories:
+            if name not in fields:
+                values[name] = factory()
+        model = cls.__new__(cls)
+        _set_slot(model, "__dict__", values)
+        _set_slot(model, "__pydantic_fields_set__", set(fields))
+        _set_slot(model, "__pydantic_extra__", None)
+        _set_slot(model, "__pydantic_private__", None)
+        return model
+
+
+@functools.cache
+def _defaults(cls: type[ValueModel]) -> tuple[tuple[tuple[str, Any], ...], tuple[tuple[str, Any], ...]]:
+    """A model class's fields in declaration order with their defaults, and its default factories."""
+    fields = cls.model_fields
+    defaults = tuple((name, info.default) for name, info in fields.items())
+    factories = tuple((name, info.default_factory) for name, info in fields.items() if info.default_factory is not None)
+    return defaults, factories
 
 
 class Severity(str, Enum):
@@ -18,10 +63,8 @@ class Severity(str, Enum):
         return {"error": 2, "warning": 1, "note": 0}[self.value]
 
 
-class Span(BaseModel):
+class Span(ValueModel):
     """A half-open character range of one source file; lines and columns are 1-based."""
-
-    model_config = ConfigDict(frozen=True)
 
     file: str
     start: int
@@ -38,7 +81,7 @@ class Span(BaseModel):
         """The smallest span covering both (same file)."""
         first, last = (self, other) if self.start <= other.start else (other, self)
         end = last if last.end >= first.end else first
-        return Span(
+        return Span.trusted(
             file=self.file,
             start=first.start,
             end=end.end,
@@ -49,10 +92,8 @@ class Span(BaseModel):
         )
 
 
-class Label(BaseModel):
+class Label(ValueModel):
     """A secondary span with a short message ("defined here", "this is in seconds")."""
-
-    model_config = ConfigDict(frozen=True)
 
     span: Span
     message: str
@@ -70,24 +111,18 @@ class Applicability(str, Enum):
         return {"display-only": 0, "unsafe": 1, "safe": 2}[self.value]
 
 
-class Edit(BaseModel):
-    model_config = ConfigDict(frozen=True)
-
+class Edit(ValueModel):
     span: Span
     replacement: str
 
 
-class Fix(BaseModel):
-    model_config = ConfigDict(frozen=True)
-
+class Fix(ValueModel):
     message: str
     edits: tuple[Edit, ...]
     applicability: Applicability = Applicability.SAFE
 
 
-class Diagnostic(BaseModel):
-    model_config = ConfigDict(frozen=True)
-
+class Diagnostic(ValueModel):
     code: str
     severity: Severity
     message: str

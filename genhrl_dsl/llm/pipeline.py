@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Callable
 
 from genhrl_dsl.check import CheckResult, check_text
-from genhrl_dsl.cli.fixes import apply_edits, safe_edits
+from genhrl_dsl.diagnostics.fixes import apply_edits, safe_edits
 from genhrl_dsl.diagnostics import Diagnostic, Severity
 from genhrl_dsl.diagnostics.render import render_json
 from genhrl_dsl.llm import prompts

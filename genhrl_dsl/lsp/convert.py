@@ -12,7 +12,7 @@ from typing import Iterable
 
 from lsprotocol import types
 
-from genhrl_dsl.cli.fixes import safe_edits
+from genhrl_dsl.diagnostics.fixes import safe_edits
 from genhrl_dsl.diagnostics import Applicability, Diagnostic, Fix, Severity, lookup_code
 from genhrl_dsl.lsp.documents import LineIndex
 from genhrl_dsl.lsp.symbols import SymbolIndex, parents

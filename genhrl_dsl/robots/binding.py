@@ -12,8 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field
 
+from genhrl_dsl.diagnostics.model import ValueModel
 from genhrl_dsl.robots.resolve import (
     RobotResolutionError,
     first_root_body,
@@ -25,15 +26,17 @@ MemberKind = Literal["body", "site", "joint"]
 """The kinds of robot member a spec may name."""
 
 
-class RobotBinding(BaseModel):
+class RobotBinding(ValueModel):
     """One robot: where its MJCF comes from, plus the facts about it that the XML leaves out.
 
     Exactly one source applies: `menagerie_name` (a MuJoCo Menagerie model; `xml_file` is the
     file inside the model folder), `bundled_asset` (a file under `genhrl_dsl/robots/assets`), or
-    neither, for a project MJCF whose `xml_file` is relative to the spec that names it.
+    neither, for a project MJCF whose `xml_file` is relative to the spec that names it. This
+    module builds its bindings with `trusted` (their values are typed here, and a check must not
+    pay for building a validator); a binding made elsewhere is validated.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
     id: str
     menagerie_name: str | None = None
@@ -81,7 +84,7 @@ BINDINGS: dict[str, RobotBinding] = {
     # (g1_mjx.xml alone has no keyframe). Playground's G1 joystick task starts from knees_bent
     # (pelvis at 0.755 m) with action_scale 0.5. fall_height 0.35 m is ~0.46 x that height: a
     # crouch or a landing stays above it, sitting or lying on the floor does not.
-    "unitree_g1": RobotBinding(
+    "unitree_g1": RobotBinding.trusted(
         id="unitree_g1",
         menagerie_name="unitree_g1",
         xml_file="scene_mjx.xml",
@@ -94,11 +97,11 @@ BINDINGS: dict[str, RobotBinding] = {
         max_angular_speed=20.0,
         body_radius=0.1,
         floor_geom="floor",
-        aliases=_G1_ALIASES,
+        aliases=dict(_G1_ALIASES),
     ),
     # The planar point mass of assets/point_mass.xml (see the comment there for its numbers):
     # it has no vertical or rotational freedom, hence no falls, no jumps and no turning.
-    "point_mass": RobotBinding(
+    "point_mass": RobotBinding.trusted(
         id="point_mass",
         bundled_asset="point_mass.xml",
         xml_file="point_mass.xml",
@@ -143,7 +146,7 @@ def binding_for_mjcf(
         for geom in worldbody.findall("geom")
         if geom.get("type") == "plane" and geom.get("name")
     ]
-    return RobotBinding(
+    return RobotBinding.trusted(
         id=Path(xml_file).stem,
         xml_file=xml_file,
         root_body=root_body,

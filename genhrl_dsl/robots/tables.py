@@ -16,17 +16,18 @@ body's inertia is inferred from), so the tables build without the STL files.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
-import importlib.metadata
+import importlib.util
+import json
 import os
 import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable, Literal
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import ConfigDict
 
 from genhrl_dsl.atomic import write_atomic
+from genhrl_dsl.diagnostics.model import ValueModel
 from genhrl_dsl.robots.binding import MemberKind, RobotBinding
 from genhrl_dsl.robots.resolve import RobotResolutionError, read_mjcf, resolve_mjcf
 
@@ -35,12 +36,14 @@ if TYPE_CHECKING:
 
 SCHEMA = 1
 """Bump when what the tables hold or how it is computed changes; it is part of the cache key."""
+METADATA_HEAD = 4096
+"""Characters of a package's METADATA read for its `Version:` header (headers come first)."""
 
 Vec3 = tuple[float, float, float]
-_FROZEN = ConfigDict(frozen=True, extra="forbid")
+_FROZEN = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
 
-class BodyInfo(BaseModel):
+class BodyInfo(ValueModel):
     model_config = _FROZEN
     parent: str | None
     """None for a body attached to the world."""
@@ -51,13 +54,13 @@ class BodyInfo(BaseModel):
     mass: float
 
 
-class SiteInfo(BaseModel):
+class SiteInfo(ValueModel):
     model_config = _FROZEN
     body: str
     keyframe_pos: Vec3
 
 
-class JointInfo(BaseModel):
+class JointInfo(ValueModel):
     model_config = _FROZEN
     kind: Literal["free", "ball", "slide", "hinge"]
     body: str
@@ -67,7 +70,7 @@ class JointInfo(BaseModel):
     dof_index: int
 
 
-class RobotTables(BaseModel):
+class RobotTables(ValueModel):
     """What the checker needs to know about one robot's MJCF, in SI units, at its default pose."""
 
     model_config = _FROZEN
@@ -116,14 +119,15 @@ def load_tables(
         data = file.read_bytes()
         source.update(b"%d:" % len(data) + data)
     source_sha = source.hexdigest()
-    key = hashlib.sha256(f"{SCHEMA}\n{binding.model_dump_json()}\n{source_sha}".encode())
+    binding_json = json.dumps(dict(binding), separators=(",", ":"))  # = binding.model_dump_json()
+    key = hashlib.sha256(f"{SCHEMA}\n{binding_json}\n{source_sha}".encode())
     safe_id = re.sub(r"[^A-Za-z0-9_.-]", "_", binding.id)
     cache_file = _cache_dir() / f"{safe_id}-{key.hexdigest()[:16]}-{_mujoco_version()}.json"
     try:
-        cached = RobotTables.model_validate_json(cache_file.read_bytes())
+        cached = _read_cached(json.loads(cache_file.read_bytes()), str(path))
         if cached.source_sha256 == source_sha and cached.robot_id == binding.id:
-            return cached.model_copy(update={"mjcf_path": str(path)})
-    except (OSError, ValueError):
+            return cached
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         pass
     tables = compute_tables(binding, path, source_sha)
     try:
@@ -131,6 +135,55 @@ def load_tables(
     except OSError:
         pass  # an unwritable cache only costs the next run the compile
     return tables
+
+
+def _read_cached(data: dict, mjcf_path: str) -> RobotTables:
+    """The tables from the JSON `model_dump_json` wrote, rebuilt with `trusted` (validating it
+    would build pydantic's validators, a tenth of a check). A file that is not such JSON fails
+    here with a KeyError, TypeError or AttributeError (and is recomputed)."""
+    bodies = {
+        name: BodyInfo.trusted(
+            parent=body["parent"],
+            collision_geoms=tuple(body["collision_geoms"]),
+            keyframe_pos=tuple(body["keyframe_pos"]),
+            mass=body["mass"],
+        )
+        for name, body in data["bodies"].items()
+    }
+    sites = {
+        name: SiteInfo.trusted(body=site["body"], keyframe_pos=tuple(site["keyframe_pos"]))
+        for name, site in data["sites"].items()
+    }
+    joints = {
+        name: JointInfo.trusted(
+            kind=joint["kind"],
+            body=joint["body"],
+            range=tuple(joint["range"]) if joint["range"] is not None else None,
+            qpos_index=joint["qpos_index"],
+            dof_index=joint["dof_index"],
+        )
+        for name, joint in data["joints"].items()
+    }
+    return RobotTables.trusted(
+        robot_id=data["robot_id"],
+        mjcf_path=mjcf_path,
+        source_sha256=data["source_sha256"],
+        timestep=data["timestep"],
+        root_body=data["root_body"],
+        bodies=bodies,
+        sites=sites,
+        joints=joints,
+        actuators=tuple(data["actuators"]),
+        actuator_joints=tuple(data["actuator_joints"]),
+        keyframes=tuple(data["keyframes"]),
+        default_keyframe=data["default_keyframe"],
+        root_keyframe_pos=tuple(data["root_keyframe_pos"]),
+        standing_height=data["standing_height"],
+        total_mass=data["total_mass"],
+        contact_pairs=tuple(tuple(pair) for pair in data["contact_pairs"]),
+        world_geoms=tuple(data["world_geoms"]),
+        aliases={name: tuple(target) for name, target in data["aliases"].items()},
+    )
 
 
 def compute_tables(binding: RobotBinding, path: Path, source_sha256: str) -> RobotTables:
@@ -263,6 +316,8 @@ def suggest(tables: RobotTables, name: str, extra: Iterable[str] = ()) -> list[s
     MJCF names are long (`left_ankle_roll_link`), and people type their start (`left_ankle`), so
     a name that starts with what was typed ranks above a short name that merely looks alike.
     """
+    import difflib  # here only: a clean check never suggests a name
+
     known = list(dict.fromkeys([*extra, *tables.aliases, *tables.bodies, *tables.sites, *tables.joints]))
 
     def score(candidate: str) -> float:
@@ -286,8 +341,23 @@ def _cache_dir() -> Path:
 
 
 def _mujoco_version() -> str:
-    """The installed MuJoCo's version, read without importing it: tables may differ by version."""
-    try:
-        return importlib.metadata.version("mujoco")
-    except importlib.metadata.PackageNotFoundError:
+    """The installed MuJoCo's version, read without importing it: tables may differ by version.
+
+    Read from the `Version:` header of the METADATA in the `mujoco-*.dist-info` folder beside
+    the package: `importlib.metadata.version` costs a check ~15 ms, importing `importlib.metadata`
+    and running the email parser over the whole file (mujoco's is 230 kB: its README)."""
+    spec = importlib.util.find_spec("mujoco")
+    if spec is None or not spec.submodule_search_locations:
         return "none"
+    site = os.path.dirname(next(iter(spec.submodule_search_locations)))
+    for folder in sorted(os.listdir(site)):
+        if folder.startswith("mujoco-") and folder.endswith(".dist-info"):
+            try:
+                with open(os.path.join(site, folder, "METADATA"), encoding="utf-8") as handle:
+                    headers = handle.read(METADATA_HEAD)
+            except OSError:
+                continue
+            found = re.search(r"^Version:[ \t]*(\S+)", headers, flags=re.M)
+            if found is not None:
+                return found.group(1)
+    return "none"

@@ -6,39 +6,22 @@ property is `parse(fmt(x)) == parse(x)`). Nodes keep what the author wrote (unit
 duplicate fields); meaning is given later by `genhrl_dsl.check`.
 """
 
-from __future__ import annotations
+# Annotations are evaluated eagerly (no `from __future__ import annotations`): as strings, pydantic
+# would compile each one when the classes are made, a noticeable part of `genhrlc check`'s start-up.
+from typing import Annotated, Literal, Union
 
-from typing import Annotated, Any, Literal, Union
-
-from pydantic import BaseModel, ConfigDict, Field
-from typing_extensions import Self
+from pydantic import ConfigDict, Field
 
 from genhrl_dsl.diagnostics import Span
+from genhrl_dsl.diagnostics.model import ValueModel
 
-_set_slot = object.__setattr__
 
-
-class Node(BaseModel):
-    # Validators are built on first validation, not at import: the parser builds every node with
-    # `trusted`, so `genhrlc check` never pays for building the ~30 validators of the tree.
+class Node(ValueModel):
+    # The parser builds every node with `trusted`, so `genhrlc check` never builds a validator
+    # of the tree (`defer_build`: one is built only if a node is ever validated).
     model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
     span: Span = Field(exclude=True, repr=False)
-
-    @classmethod
-    def trusted(cls, **fields: Any) -> Self:
-        """A node from values already of the declared types, without validating them again.
-
-        For the tree builder, whose values are tokens the grammar matched and nodes it built:
-        validating them again costs a microsecond a node and a validator per class. The node is
-        the one `cls(**fields)` would give (same field order, defaults and set fields).
-        """
-        node = cls.__new__(cls)
-        _set_slot(node, "__dict__", {name: fields.get(name, default) for name, default in _FIELD_DEFAULTS[cls]})
-        _set_slot(node, "__pydantic_fields_set__", set(fields))
-        _set_slot(node, "__pydantic_extra__", None)
-        _set_slot(node, "__pydantic_private__", None)
-        return node
 
     def __eq__(self, other: object) -> bool:
         return type(self) is type(other) and self.model_dump() == other.model_dump()  # type: ignore[union-attr]
@@ -287,11 +270,3 @@ class Comment(Node):
     """A `//` comment; kept beside the tree (not in it) for the formatter and the language server."""
 
     text: str
-
-
-_FIELD_DEFAULTS: dict[type[Node], tuple[tuple[str, Any], ...]] = {
-    model: tuple((name, info.default) for name, info in model.model_fields.items())
-    for model in list(globals().values())
-    if isinstance(model, type) and issubclass(model, Node)
-}
-"""Per node class, its fields in declaration order with their defaults (`trusted` fills them in)."""

@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Iterator
 
-from lark import Token, Tree
+from lark import Token
 
 from genhrl_dsl.diagnostics import Diagnostic, Span
 from genhrl_dsl.syntax import ast, codes
@@ -54,6 +54,9 @@ class BuildContext:
         """Numbers too large to be a finite float, in text order. Keyed by offset, because the
         error recovery's trial reductions may build the same number twice."""
         return [self._number_problems[offset] for offset in sorted(self._number_problems)]
+
+    def report_number(self, token: Token, diagnostic: Diagnostic) -> None:
+        self._number_problems[token.start_pos] = diagnostic
 
     def depth(self, node: ast.Node) -> int:
         return self._depths.get(id(node), (1, node))[0]
@@ -108,9 +111,9 @@ def end(value) -> Position:
 def _span(children: list) -> Span:
     file = _CURRENT.get().file
     if not children:
-        return Span(file=file, start=0, end=0, line=1, column=1, end_line=1, end_column=1)
+        return Span.trusted(file=file, start=0, end=0, line=1, column=1, end_line=1, end_column=1)
     (start, line, column), (stop, end_line, end_column) = begin(children[0]), end(children[-1])
-    return Span(file=file, start=start, end=stop, line=line, column=column, end_line=end_line, end_column=end_column)
+    return Span.trusted(file=file, start=start, end=stop, line=line, column=column, end_line=end_line, end_column=end_column)
 
 
 def _ident(token: Token) -> ast.Ident:
@@ -120,9 +123,8 @@ def _ident(token: Token) -> ast.Ident:
 def _number_literal(token: Token, span: Span, unit: str | None = None) -> ast.NumberLit:
     value = float(str(token).replace("_", ""))
     if not math.isfinite(value):
-        _CURRENT.get()._number_problems[token.start_pos] = codes.INVALID_NUMBER.at(
-            _span([token]), f"number {str(token)!r} is too large to be a finite float"
-        )
+        problem = codes.INVALID_NUMBER.at(_span([token]), f"number {str(token)!r} is too large to be a finite float")
+        _CURRENT.get().report_number(token, problem)
         value = 0.0
     return ast.NumberLit.trusted(span=span, text=str(token), value=value, unit=unit)
 
@@ -400,27 +402,3 @@ class SyntaxTreeBuilder:
         operands = tuple(_operand(c) for c in children[0::2])
         ops = tuple(str(c) for c in children[1::2])
         return _expression(ast.Compare.trusted(span=_span(children), operands=operands, ops=ops), *operands)
-
-
-def as_parsed(value):
-    """A value of the parser's stack as a parse tree would hold it: a parenthesised expression is
-    its content (lark's tree keeps no node for the parentheses)."""
-    return value.value if isinstance(value, Piece) and value.rule == "parenthesised" else value
-
-
-def rule_of(value) -> str:
-    """The terminal or rule a value of the parser's stack was reduced from (for the error recovery)."""
-    value = as_parsed(value)
-    if isinstance(value, Token):
-        return value.type
-    if isinstance(value, Piece):
-        return value.rule
-    if isinstance(value, Tree):
-        return value.data
-    return {ast.NumberLit: "number", ast.VectorLit: "vector"}.get(type(value), type(value).__name__)
-
-
-def extent(value) -> tuple[int, int]:
-    """(start, end) offsets of a value of the parser's stack, as a parse tree would give them."""
-    value = as_parsed(value)
-    return begin(value)[0], end(value)[0]

@@ -14,7 +14,6 @@ from __future__ import annotations
 import functools
 import os
 import tempfile
-from importlib import resources
 from pathlib import Path
 
 from lark import Lark
@@ -24,7 +23,9 @@ LANGUAGE_VERSION = "0.1"
 
 
 def grammar_path() -> Path:
-    return Path(str(resources.files("genhrl_dsl").joinpath("grammar", GRAMMAR_NAME)))
+    """The grammar inside the installed package (a folder on disk: wheels install unzipped, so
+    `importlib.resources`, whose import a check would pay for, is not needed)."""
+    return Path(__file__).parent.parent / "grammar" / GRAMMAR_NAME
 
 
 def grammar_text() -> str:

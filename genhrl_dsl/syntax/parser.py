@@ -119,7 +119,7 @@ _COMMENT_OR_STRING = re.compile(r'"[^"\n]*"?|//[^\n]*')
 def scan_comments(source: SourceFile) -> tuple[Comment, ...]:
     """The `//` comments of a file. Only strings can hide a `//`, and they cannot span lines."""
     return tuple(
-        Comment(span=source.span(match.start(), match.end()), text=match.group())
+        Comment.trusted(span=source.span(match.start(), match.end()), text=match.group())
         for match in _COMMENT_OR_STRING.finditer(source.text)
         if match.group().startswith("//")
     )

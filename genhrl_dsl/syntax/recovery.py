@@ -10,12 +10,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from lark import Token
+from lark import Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
 from genhrl_dsl.diagnostics import Applicability, Diagnostic, Edit, Fix, Label, SourceFile, Span
 from genhrl_dsl.syntax import codes, limits
-from genhrl_dsl.syntax.build import extent, rule_of
+from genhrl_dsl.syntax import ast
+from genhrl_dsl.syntax.build import Piece, begin, end
 from genhrl_dsl.syntax.grammar import LANGUAGE_VERSION
 from genhrl_dsl.syntax.tokens import UNITS, describe_expected
 
@@ -188,7 +189,7 @@ class Recovery:
     def _previous_end(self, error: UnexpectedToken) -> int:
         """Where the last token the parser accepted ends (the place a missing ';' belongs)."""
         stack = error.interactive_parser.parser_state.value_stack
-        return extent(stack[-1])[1] if stack else error.token.start_pos
+        return _extent(stack[-1])[1] if stack else error.token.start_pos
 
     def _glued_keyword(self, error: UnexpectedToken) -> tuple[int, int, int] | None:
         """`timeouts 1 s` lexes as `timeout` + `s` where no name may follow a keyword, and the
@@ -199,7 +200,7 @@ class Recovery:
         text = self.source.text
         boundary = max(text.rfind(c, 0, error.token.start_pos) for c in ";{}")
         for value in reversed(error.interactive_parser.parser_state.value_stack):
-            start, end = extent(value)
+            start, end = _extent(value)
             if end <= boundary:
                 break
             if isinstance(value, Token) and value.type == "NAME":
@@ -219,10 +220,10 @@ class Recovery:
         if not stack:
             return None
         previous = stack[-1]
-        kind = rule_of(previous)
+        kind = _rule_of(previous)
         if isinstance(previous, Token) and previous.type != "NAME" and str(previous) in UNITS:
             kind = "unit"
-        start_of_previous, end = extent(previous)
+        start_of_previous, end = _extent(previous)
         if kind not in ("NUMBER", "unit", "RSQB", "number", "vector"):
             return None
         start = token.start_pos
@@ -306,3 +307,27 @@ def _expected_help(accepted) -> str | None:
     if len(described) == 1:
         return f"expected {described[0]}"
     return "expected one of: " + ", ".join(described)
+
+
+def _as_parsed(value):
+    """A value of the parser's stack as a parse tree would hold it: a parenthesised expression is
+    its content (lark's tree keeps no node for the parentheses)."""
+    return value.value if isinstance(value, Piece) and value.rule == "parenthesised" else value
+
+
+def _rule_of(value) -> str:
+    """The terminal or rule a value of the parser's stack was reduced from (for the error recovery)."""
+    value = _as_parsed(value)
+    if isinstance(value, Token):
+        return value.type
+    if isinstance(value, Piece):
+        return value.rule
+    if isinstance(value, Tree):
+        return value.data
+    return {ast.NumberLit: "number", ast.VectorLit: "vector"}.get(type(value), type(value).__name__)
+
+
+def _extent(value) -> tuple[int, int]:
+    """(start, end) offsets of a value of the parser's stack, as a parse tree would give them."""
+    value = _as_parsed(value)
+    return begin(value)[0], end(value)[0]

@@ -155,10 +155,10 @@ def _compare(op: str, left: ir.Expr, right: ir.Expr, box: dict[Var, Interval]) -
     if op in ("gt", "ge"):
         left, right, a, b = right, left, b, a
     if op in ("lt", "le", "gt", "ge"):
-        return _narrow(left, Interval(-INF, b.hi), box) and _narrow(right, Interval(a.lo, INF), box)
+        return _narrow(left, Interval(-INF, b.hi), box, value=a) and _narrow(right, Interval(a.lo, INF), box)
     if op == "eq":
         common = a.intersect(b)
-        return common is not None and _narrow(left, common, box) and _narrow(right, common, box)
+        return common is not None and _narrow(left, common, box, value=a) and _narrow(right, common, box)
     return True
 
 
@@ -171,9 +171,15 @@ def _child_index(child: ir.Expr, index: int | None) -> int | None:
     return index if child.type.kind == "vector" else None
 
 
-def _narrow(node: ir.Expr, target: Interval, box: dict[Var, Interval], index: int | None = None) -> bool:
-    """Narrow the box so that `node` (its component `index`, for a vector) may lie in `target`."""
-    value = _value(node, box, index)
+def _narrow(
+    node: ir.Expr, target: Interval, box: dict[Var, Interval], index: int | None = None, value: Interval | None = None,
+) -> bool:
+    """Narrow the box so that `node` (its component `index`, for a vector) may lie in `target`.
+
+    `value` is the node's current bound when the caller has just computed it over this same
+    box (forward bounds are the costly half of a revision; recomputing it would give the same)."""
+    if value is None:
+        value = _value(node, box, index)
     new = value.intersect(_widened(target) if value.lo == value.hi else target)
     if new is None:
         return False
@@ -181,7 +187,7 @@ def _narrow(node: ir.Expr, target: Interval, box: dict[Var, Interval], index: in
         box[state_vars(node)[index or 0]] = new
         return True
     if isinstance(node, ir.Component):
-        return _narrow(node.operand, new, box, node.index)
+        return _narrow(node.operand, new, box, node.index, value)
     if isinstance(node, ir.MakeVector):
         return index is None or _narrow(node.elements[index], new, box)
     if isinstance(node, ir.Unary):
@@ -197,21 +203,22 @@ def _narrow_binary(node: ir.Binary, new: Interval, box: dict[Var, Interval], ind
     li, ri = _child_index(node.left, index), _child_index(node.right, index)
     left, right = _value(node.left, box, li), _value(node.right, box, ri)
     if node.op == "add":
-        return _narrow(node.left, iv.sub(new, right), box, li) and _narrow(node.right, iv.sub(new, left), box, ri)
+        return _narrow(node.left, iv.sub(new, right), box, li, left) and _narrow(node.right, iv.sub(new, left), box, ri)
     if node.op == "sub":
-        return _narrow(node.left, iv.add(new, right), box, li) and _narrow(node.right, iv.sub(left, new), box, ri)
+        return _narrow(node.left, iv.add(new, right), box, li, left) and _narrow(node.right, iv.sub(left, new), box, ri)
     if node.op == "mul":
-        ok = right.contains(0.0) or _narrow(node.left, iv.div(new, right), box, li)
+        ok = right.contains(0.0) or _narrow(node.left, iv.div(new, right), box, li, left)
         return ok and (left.contains(0.0) or _narrow(node.right, iv.div(new, left), box, ri))
     if node.op == "div" and not right.contains(0.0):
-        return _narrow(node.left, iv.mul(new, right), box, li)
+        return _narrow(node.left, iv.mul(new, right), box, li, left)
     return True
 
 
 def _narrow_call(node: ir.Call, new: Interval, box: dict[Var, Interval], index: int | None) -> bool:
     op, args = node.op, node.args
     if op == "abs":
-        return _narrow(args[0], _abs_preimage(new, _value(args[0], box, index)), box, index)
+        operand = _value(args[0], box, index)
+        return _narrow(args[0], _abs_preimage(new, operand), box, index, operand)
     if op in ("sq", "sqrt", "exp", "tanh"):
         return _narrow(args[0], _preimage(op, new), box)
     if op == "min":
@@ -239,25 +246,34 @@ def _narrow_length(node: ir.Call, new: Interval, box: dict[Var, Interval]) -> bo
         reach = math.sqrt(max(budget, 0.0))
         return _narrow(args[0], Interval(-reach, reach), box)
     size = 2 if op in ("norm_xy", "dist_xy") else 3 if op == "dist" else args[0].type.size
+    distance = op in ("dist", "dist_xy")
     for i in range(size):
-        differences = [_difference(node, j, box) for j in range(size)]
+        first = iv.bounds(args[0], box)
+        second = iv.bounds(args[1], box) if distance else None
+        differences = [_difference(first, second, j) for j in range(size)]
         others = sum(iv.square(d).lo for j, d in enumerate(differences) if j != i)
         reach = math.sqrt(max(budget - others, 0.0))
-        if op in ("dist", "dist_xy"):
-            a, b = _value(args[0], box, i), _value(args[1], box, i)
+        if distance:
+            a, b = _component_of(first, i), _component_of(second, i)
             window = Interval(-reach, reach)
-            if not (_narrow(args[0], iv.add(b, window), box, i) and _narrow(args[1], iv.sub(a, window), box, i)):
+            if not (_narrow(args[0], iv.add(b, window), box, i, a) and _narrow(args[1], iv.sub(a, window), box, i)):
                 return False
-        elif not _narrow(args[0], Interval(-reach, reach), box, i):
+        elif not _narrow(args[0], Interval(-reach, reach), box, i, _component_of(first, i)):
             return False
     return True
 
 
-def _difference(node: ir.Call, index: int, box: Box) -> Interval:
-    """Component `index` of the vector whose length the call measures."""
-    if node.op in ("dist", "dist_xy"):
-        return iv.sub(_value(node.args[0], box, index), _value(node.args[1], box, index))
-    return _value(node.args[0], box, index)
+def _component_of(value, index: int) -> Interval:
+    """Component `index` of a vector's bounds (a scalar's bounds are its own components)."""
+    return value[index] if isinstance(value, tuple) else value
+
+
+def _difference(first, second, index: int) -> Interval:
+    """Component `index` of the vector whose length the call measures, from the bounds of its
+    arguments over the current box (`second` is None for a norm)."""
+    if second is None:
+        return _component_of(first, index)
+    return iv.sub(_component_of(first, index), _component_of(second, index))
 
 
 def _abs_preimage(new: Interval, operand: Interval) -> Interval:

@@ -92,7 +92,7 @@ def _contact(space: StateSpace, var: Var) -> list[ir.Expr]:
 
 def _node(kind: type, **fields) -> ir.Expr:
     """An IR node built from fields known to be valid (skips pydantic's validation: it is hot)."""
-    return kind.model_construct(**fields)
+    return kind.trusted(**fields)
 
 
 def _coordinate(quantity: str, target: str | None, axis: int) -> ir.Expr:

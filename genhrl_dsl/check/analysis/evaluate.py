@@ -165,6 +165,11 @@ def _compare(node: ir.Compare, states: States) -> Value:
 
 
 def _sum_of_squares(columns) -> list[float]:
+    # Spelled out for the usual 2 and 3 components (hot); the same sums, in the same order.
+    if len(columns) == 3:
+        return [x * x + y * y + z * z for x, y, z in zip(*columns)]
+    if len(columns) == 2:
+        return [x * x + y * y for x, y in zip(*columns)]
     return [sum(v * v for v in values) for values in zip(*columns)]
 
 

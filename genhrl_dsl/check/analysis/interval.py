@@ -147,7 +147,9 @@ def absolute(a: Interval) -> Interval:
 
 
 def square(a: Interval) -> Interval:
-    return power(a, 2)
+    """`power(a, 2)`, without its general case analysis (squares are hot)."""
+    low = 0.0 if a.lo <= 0 <= a.hi else min(abs(a.lo), abs(a.hi))
+    return Interval(_power(low, 2), _power(a.magnitude, 2))
 
 
 def sqrt(a: Interval) -> Interval:

@@ -65,8 +65,7 @@ def _reference(node, objects) -> ObjectReference | None:
 
 def _subnodes(node) -> list:
     children = []
-    for name in type(node).model_fields:
-        value = getattr(node, name)
+    for value in node.__dict__.values():  # the node's fields, in order
         if isinstance(value, ast.Node):
             children.append(value)
         elif isinstance(value, tuple):

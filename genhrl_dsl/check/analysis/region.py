@@ -23,6 +23,7 @@ from genhrl_dsl.check.analysis.interval import Box, Interval
 from genhrl_dsl.check.analysis.sampling import SEED, sample
 from genhrl_dsl.check.analysis.statebox import StateSpace
 from genhrl_dsl.check.analysis.variables import Var, reads
+from genhrl_dsl.check.program import operands
 
 FIRST_DRAWS = 8
 """Uniform draws tried first (enough when the region fills most of its contracted box)."""
@@ -36,11 +37,47 @@ DIVE_DRAWS = 8
 """Uniform draws from what is left of the box after each step of a dive."""
 
 
+MEMO_SIZE = 1024
+"""Answers `states_where` keeps; beyond this the memo starts afresh."""
+_answers: dict[tuple, States] = {}
+
+
 def states_where(box: Box, predicate: ir.Expr, count: int, seed: int = SEED) -> States:
     """Up to `count` states of `box` where `predicate` holds (fewer if they are hard to find).
 
-    `box` must bound every variable the predicate reads (and may bound more).
+    `box` must bound every variable the predicate reads (and may bound more). Memoised on the
+    predicate's structure (spans aside) and the box: the passes ask the same question about equal
+    predicates, such as a success several skills start after or a fall every skill guards
+    against, and the answer depends on nothing else. Callers must not modify what it returns.
     """
+    key = (shape(predicate), tuple(box.items()), count, seed)
+    found = _answers.get(key)
+    if found is None:
+        if len(_answers) >= MEMO_SIZE:
+            _answers.clear()
+        found = _answers[key] = _search(box, predicate, count, seed)
+    return found
+
+
+def shape(node: ir.Expr) -> tuple:
+    """A key equal for expressions that evaluate alike everywhere: spans and dimensions aside."""
+    kind = type(node)
+    if kind is ir.Const:
+        own: tuple = (repr(node.value),)
+    elif kind is ir.State:
+        own = (node.quantity, node.target)
+    elif kind is ir.Contact:
+        own = (node.robot_body, node.other)
+    elif kind is ir.Component:
+        own = (node.index,)
+    elif kind is ir.MakeVector:
+        own = ()
+    else:
+        own = (node.op,)
+    return (kind.__name__, node.type.kind, node.type.size, own, tuple(shape(child) for child in operands(node)))
+
+
+def _search(box: Box, predicate: ir.Expr, count: int, seed: int) -> States:
     propagator = Propagator(predicate)
     region = propagator.narrow(box)
     if region is None:

@@ -54,7 +54,8 @@ def _draw_uniform(interval: Interval, count: int, rng: random.Random) -> list[fl
     lo, hi = interval.lo, interval.hi
     if lo == hi:
         return [lo] * count
-    return [lo + (hi - lo) * rng.random() for _ in range(count)]
+    width, draw = hi - lo, rng.random
+    return [lo + width * draw() for _ in range(count)]
 
 
 def _draw_contact(interval: Interval, count: int, rng: random.Random) -> list[float]:
@@ -64,15 +65,17 @@ def _draw_contact(interval: Interval, count: int, rng: random.Random) -> list[fl
 
 
 def _draw_unit_vectors(quantity: str, target: str | None, members: list[Var], box: Box, count: int, rng: random.Random):
-    axes = [box.get(Var(quantity, target, i), UNIT) for i in range(3)]
-    z_range = axes[2].intersect(UNIT) or UNIT
+    x_axis, y_axis, z_axis = (box.get(Var(quantity, target, i), UNIT) for i in range(3))
+    z_range = z_axis.intersect(UNIT) or UNIT
+    z_lo, z_width, draw = z_range.lo, z_range.width, rng.random
+    sqrt, cos, sin, turn = math.sqrt, math.cos, math.sin, 2 * math.pi
     vectors = []
     for _ in range(count):
-        z = z_range.lo + z_range.width * rng.random()
-        radius = math.sqrt(max(0.0, 1.0 - z * z))
-        azimuth = 2 * math.pi * rng.random()
-        x = min(max(radius * math.cos(azimuth), axes[0].lo), axes[0].hi)
-        y = min(max(radius * math.sin(azimuth), axes[1].lo), axes[1].hi)
+        z = z_lo + z_width * draw()
+        radius = sqrt(max(0.0, 1.0 - z * z))
+        azimuth = turn * draw()
+        x = min(max(radius * cos(azimuth), x_axis.lo), x_axis.hi)
+        y = min(max(radius * sin(azimuth), y_axis.lo), y_axis.hi)
         vectors.append((x, y, z))
     return {var: [v[var.index] for v in vectors] for var in members}
 

@@ -87,7 +87,7 @@ def contact_var(node: ir.Contact) -> Var:
     return Var("contact", node.robot_body, 0, node.other)
 
 
-_MEMO_SIZE = 4096
+_MEMO_SIZE = 1 << 16
 _memo: dict[int, tuple[ir.Expr, frozenset[Var]]] = {}
 
 
@@ -117,7 +117,15 @@ def reads_all(exprs) -> frozenset[Var]:
 
 
 def _collect(node: ir.Expr, index: int | None, found: set[Var]) -> None:
-    """Add what `node` reads; `index` restricts a vector node to one of its components."""
+    """Add what `node` reads; `index` restricts a vector node to one of its components.
+
+    Without a component to restrict to, an operand reads what `reads` says it does: asking it
+    reuses what is memoised for sub-expressions shared by many predicates (a skill's success
+    inside every combination the passes build from it)."""
+    if index is None and type(node) in _WHOLE_OPERANDS:
+        for operand in _WHOLE_OPERANDS[type(node)](node):
+            found.update(reads(operand))
+        return
     if isinstance(node, ir.State):
         variables = state_vars(node)
         found.update(variables if index is None or node.type.kind == "scalar" else (variables[index],))
@@ -141,6 +149,14 @@ def _collect(node: ir.Expr, index: int | None, found: set[Var]) -> None:
         for arg in node.args:
             for component in _components_used(node, index):
                 _collect(arg, component, found)
+
+
+_WHOLE_OPERANDS = {
+    ir.Unary: lambda node: (node.operand,),
+    ir.Compare: lambda node: (node.left, node.right),
+    ir.Binary: lambda node: (node.left, node.right),
+}
+"""Nodes whose operands, read without a component restriction, are read whole."""
 
 
 def _components_used(node: ir.Call, index: int | None) -> tuple[int | None, ...]:

@@ -108,11 +108,11 @@ def _conjuncts(expr: ir.Expr) -> list[ir.Expr]:
 
 
 def _both(a: ir.Expr, b: ir.Expr) -> ir.Expr:
-    return ir.Binary(op="and", left=a, right=b, type=BOOL, span=a.span)
+    return ir.Binary.trusted(op="and", left=a, right=b, type=BOOL, span=a.span)
 
 
 def _not(a: ir.Expr) -> ir.Expr:
-    return ir.Unary(op="not", operand=a, type=BOOL, span=a.span)
+    return ir.Unary.trusted(op="not", operand=a, type=BOOL, span=a.span)
 
 
 class _SkillPredicates:

@@ -130,7 +130,7 @@ class _SkillRewards:
         how = "by interval bounds over every reachable state"
         if value is Truth.UNKNOWN:
             holds = states_where(box, term.when, 1).count > 0
-            fails = states_where(box, ir.Unary(op="not", operand=term.when, type=BOOL), 1).count > 0
+            fails = states_where(box, ir.Unary.trusted(op="not", operand=term.when, type=BOOL), 1).count > 0
             if holds and fails:
                 return None, True
             value = Truth.of(holds)
@@ -185,11 +185,11 @@ class _SkillRewards:
         raw = seen * term.scale
         margin = 1e-6 * max(1.0, abs(raw))
         for op, threshold in (("lt", raw - margin), ("gt", raw + margin)):
-            differs: ir.Expr = ir.Compare(
-                op=op, left=term.value, right=ir.Const(value=threshold, type=term.value.type), type=BOOL,
+            differs: ir.Expr = ir.Compare.trusted(
+                op=op, left=term.value, right=ir.Const.trusted(value=threshold, type=term.value.type), type=BOOL,
             )
             if term.when is not None:
-                differs = ir.Binary(op="and", left=term.when, right=differs, type=BOOL)
+                differs = ir.Binary.trusted(op="and", left=term.when, right=differs, type=BOOL)
             if not _clipped_to(term, seen, op) and states_where(self.space.box(reads(differs)), differs, 1).count:
                 return True
         return False
