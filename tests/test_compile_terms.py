@@ -303,8 +303,10 @@ def _cases() -> dict[str, ir.Expr]:
         "pow_square": binary("pow", knee, const(2.0)),
         "pow_inverse": binary("pow", hip, const(-1.0)),
         "pow_fraction": binary("pow", binary("add", call("abs", knee), const(0.5)), const(number(0.5, 2.5))),
-        "and": binary("and", compare("lt", knee, const(c)), compare("gt", hip, const(0.0)), B),
-        "or": binary("or", compare("lt", knee, const(c)), compare("gt", hip, const(0.0)), B),
+        # Thresholds at the inputs' median, so each side holds about half the time and a batch of
+        # fresh random states takes both branches (all-true has probability 0.75^64).
+        "and": binary("and", compare("lt", knee, const(0.0)), compare("gt", hip, const(0.0)), B),
+        "or": binary("or", compare("lt", knee, const(0.0)), compare("gt", hip, const(0.0)), B),
         "lt": compare("lt", knee, hip), "le": compare("le", x, const(c)),
         "gt": compare("gt", knee, hip), "ge": compare("ge", hip, const(c)),
         "eq_same": compare("eq", knee, knee), "ne": compare("ne", knee, hip),
