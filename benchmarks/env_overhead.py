@@ -63,12 +63,12 @@ def raw_rollout(env: SkillEnv, steps: int):
     model, substeps = env.model, env.substeps
 
     def run(datas, ctrl):
-        def physics(data):
-            data = data.replace(ctrl=ctrl)
+        def physics(data, targets):
+            data = data.replace(ctrl=targets)
             return jax.lax.fori_loop(0, substeps, lambda _, d: mjx.step(model, d), data)
 
         def body(carry, _):
-            return jax.vmap(physics)(carry), None
+            return jax.vmap(physics)(carry, ctrl), None
 
         final, _ = jax.lax.scan(body, datas, None, length=steps)
         return final.qpos

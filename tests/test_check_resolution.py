@@ -144,6 +144,29 @@ def test_free_objects_are_read_from_the_state() -> None:
     assert (speed.op, speed.args[0].quantity, speed.args[0].target) == ("norm", "object_vel", "ball")
 
 
+MARKER_SCENE = "scene s { object goal : sphere { radius 0.1 m; pos [4, 1, 1.5] m; marker; } }"
+
+
+def test_a_marker_is_fixed_and_its_geometry_folds_to_constants() -> None:
+    reward = "reward { main go = -dist_xy(g1, goal) scale 1 m clip [-5, 0]; }"
+    result = program(spec(reward, "success g1.pelvis.pos.x > goal.front.x and norm(goal.vel) < 1 m/s;", scene=MARKER_SCENE))
+    goal = result.object("goal")
+    assert (goal.marker, goal.movable, goal.mass) == (True, False, None)
+    front, speed = result.skill("probe").success.expr.left.right, result.skill("probe").success.expr.right.left
+    assert isinstance(front, ir.Const) and front.value == pytest.approx(3.9)
+    assert speed.args[0].value == (0.0, 0.0, 0.0)
+    assert result.skill("probe").observe == ()
+    assert ir.Program.model_validate_json(result.model_dump_json()).object("goal").marker
+
+
+def test_a_marker_has_no_mass_and_no_contacts() -> None:
+    (mass,) = errors(spec(REWARD, "success goal.mass > 1 kg;", scene=MARKER_SCENE))
+    assert (mass.code, mass.message) == ("GH106", "marker `goal` has no mass")
+    (touch,) = errors(spec(REWARD, "success contact(g1.left_ankle_roll_link, goal);", scene=MARKER_SCENE))
+    assert touch.code == "GH207" and "never collides" in touch.message
+    assert touch.help == "to reach the marker, compare a distance, e.g. `dist(g1.left_ankle_roll_link, goal) < 0.1 m`"
+
+
 # ---------------------------------------------------------------- expressions
 
 

@@ -164,6 +164,68 @@ scene barrels {
     assert scene.tables.pairs_between(None, "drum") and scene.model.geom("drum").type[0] == mujoco.mjtGeom.mjGEOM_CYLINDER
 
 
+MARKED = HEADER + """
+scene marked {
+  object block : box { size [0.5, 0.5, 0.5] m; pos [2, 0, 0.25] m; static; }
+  object ball : sphere { radius 0.2 m; pos [3, 0, 0.2] m; mass 1 kg; free; }
+  object goal : sphere { radius 0.1 m; pos [3, 0, 0.2] m; marker; }
+  object gate : cylinder { radius 0.05 m; length 1.0 m; pos [2, 0, 0.5] m; marker; }
+}
+""" + SKILL
+MARKERS = ("goal", "gate")
+
+
+@pytest.fixture(scope="module")
+def marked(tmp_path_factory):
+    """A scene whose markers sit inside a free ball and a static block, and the same scene
+    without them."""
+    folder = tmp_path_factory.mktemp("marked")
+    with_markers = build_model(lower(folder, "marked", MARKED))
+    unmarked = "\n".join(line for line in MARKED.splitlines() if not any(f"object {m} " in line for m in MARKERS))
+    without = build_model(lower(folder, "unmarked", unmarked))
+    assert with_markers.diagnostics == () and without.diagnostics == ()
+    return with_markers.scene, without.scene
+
+
+def test_markers_never_collide_and_add_no_pairs(marked) -> None:
+    scene, unmarked = marked
+    model = scene.model
+    ids = {model.geom(name).id for name in MARKERS}
+    for name in MARKERS:
+        geom = model.geom(name)
+        assert (geom.contype[0], geom.conaffinity[0]) == (0, 0)
+        assert model.body(name).jntnum[0] == 0 and model.body(name).weldid[0] == 0
+    assert not ids & (set(model.pair_geom1) | set(model.pair_geom2))
+    assert all(not set(pair.geom_ids) & ids for pair in scene.tables.contact_pairs)
+    assert model.npair == unmarked.model.npair and scene.tables.ncon == unmarked.tables.ncon
+    assert [p.name for p in scene.tables.contact_pairs] == [p.name for p in unmarked.tables.contact_pairs]
+
+
+def test_markers_stay_in_the_scene_file_see_through(marked) -> None:
+    scene, _ = marked
+    reloaded = mujoco.MjModel.from_xml_string(scene.xml)
+    for name in MARKERS:
+        geom = reloaded.geom(name)
+        assert geom.rgba[3] == pytest.approx(0.5) and (geom.contype[0], geom.conaffinity[0]) == (0, 0)
+        assert np.allclose(reloaded.body(name).pos, scene.model.body(name).pos)
+    assert scene.tables.objects["goal"].movable is False
+
+
+def test_a_ball_dropped_through_a_marker_lands_on_the_floor(tmp_path) -> None:
+    text = HEADER + """
+scene drop {
+  object pad : box { size [1, 1, 0.2] m; pos [3, 0, 0.5] m; marker; }
+  object ball : sphere { radius 0.2 m; pos [3, 0, 1.0] m; mass 1 kg; free; }
+}
+""" + SKILL
+    scene = build_model(lower(tmp_path, "drop", text)).scene
+    model, data = scene.model, mujoco.MjData(scene.model)
+    data.qpos[:] = scene.tables.keyframe_qpos
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    assert data.xpos[scene.tables.objects["ball"].body][2] == pytest.approx(0.2, abs=0.01)
+
+
 # ---------------------------------------------------------------- build files
 
 
@@ -332,7 +394,7 @@ scene hall {
 
 def test_a_robot_mjx_cannot_load_is_a_diagnostic_not_a_traceback(tmp_path) -> None:
     xml = (Path(__file__).resolve().parents[1] / "genhrl_dsl/robots/assets/point_mass.xml").read_text()
-    windy = xml.replace('<option timestep="0.004"/>', '<option timestep="0.004" integrator="implicitfast" density="1.2"/>')
+    windy = xml.replace('<option timestep="0.004"', '<option timestep="0.004" integrator="implicitfast" density="1.2"', 1)
     assert windy != xml
     (tmp_path / "windy.xml").write_text(windy)
     text = """genhrl 0.1;

@@ -250,6 +250,13 @@ skill a level 0 {
 """
 
 
+def test_marker_flag_layout() -> None:
+    messy = "genhrl 0.1;\nscene s{object goal:sphere{radius 0.05 m;pos[1.2,0.6,0.05]m;\n  marker ;}}\n"
+    canonical = "genhrl 0.1;\n\nscene s {\n  object goal : sphere { radius 0.05 m; pos [1.2, 0.6, 0.05] m; marker; }\n}\n"
+    assert fmt(messy) == canonical
+    assert fmt(canonical) == canonical
+
+
 def test_comments_and_blank_lines_layout() -> None:
     assert fmt(MESSY[1]) == """\
 // top

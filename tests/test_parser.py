@@ -144,6 +144,21 @@ def test_keywords_are_names_where_a_name_is_expected() -> None:
     assert sexp(skill.body[0].value) == "(+ (- free.pos.x pos.size.z) size.pos.y)"
 
 
+def test_marker_is_an_object_flag_and_a_name_elsewhere() -> None:
+    module = parse_ok(HEADER + (
+        "scene course {\n"
+        "  object marker : sphere { radius 0.05 m; pos [1, 0, 0.05] m; marker; }\n"
+        "}\n"
+        "skill marker level 0 { let marker = marker.pos.x; }\n"
+    ))
+    scene, skill = module.items
+    (obj,) = scene.objects
+    assert obj.name.name == "marker"
+    assert [(f.key.name, f.value) for f in obj.fields][-1] == ("marker", None)
+    assert skill.name.name == "marker" and sexp(skill.body[0].value) == "marker.pos.x"
+    assert parse_text(HEADER + "scene s { object g : sphere { marker 1; } }").diagnostics
+
+
 def test_scale_after_a_number_is_the_modifier_not_a_unit() -> None:
     module = parse_ok(HEADER + "skill a level 0 { reward { main t = 0.5 scale 1 m weight 2; } }")
     (term,) = module.items[0].body[0].items

@@ -155,6 +155,23 @@ def test_buried_free_objects_are_errors_and_sunk_static_ones_warnings() -> None:
     assert diagnose("object bump : box { size [1, 3, 0.3] m; pos [8, 0, 0.145] m; static; }") == []
 
 
+def test_markers_may_overlap_float_and_sink_but_hold_nothing_up() -> None:
+    placements = {
+        "GH601": "pos [3.15, 0, 0.25] m",  # inside the wall
+        "GH602": "pos [0.25, 0, 0.2] m",  # at the robot's knees
+        "GH603": "pos [6, 0, 1.5] m",  # in mid-air
+        "GH604": "pos [6, 0, 0] m",  # half under the floor
+    }
+    for code, pos in placements.items():
+        block = f"object goal : box {{ size [0.4, 0.4, 0.4] m; {pos}; {{mobility}} }}"
+        assert codes(diagnose(block.replace("{mobility}", "static;"))) == [code]
+        assert diagnose(block.replace("{mobility}", "marker;")) == []
+    pad = "object pad : box { size [1, 1, 0.2] m; pos [6, 0, 0.1] m; marker; }"
+    crate = "object crate : box { size [0.4, 0.4, 0.4] m; pos [6, 0, 0.4] m; static; }"
+    assert codes(diagnose(pad, crate)) == ["GH603"]
+    assert codes(diagnose(pad.replace("marker;", "static;"), crate)) == []
+
+
 def test_a_success_that_needs_a_very_heavy_object_moved() -> None:
     boulder = "object boulder : sphere { radius 1 m; pos [7, 0, 1] m; mass {mass} kg; free; }"
     found = diagnose(boulder.replace("{mass}", "500"), success="boulder.pos.x > 9 m")
@@ -171,6 +188,8 @@ def test_a_success_that_needs_a_static_object_moved() -> None:
     assert "`high_wall` is static" in found[0].message
     assert diagnose(wall.replace("{mobility}", "mass 15 kg; free;"), success="high_wall.up.z < 0.5") == []
     assert diagnose(wall.replace("{mobility}", "static;"), success="g1.pelvis.pos.x > high_wall.back.x") == []
+    (marker,) = diagnose(wall.replace("{mobility}", "marker;"), success="high_wall.up.z < 0.5")
+    assert marker.code == "GH606" and "`high_wall` is a marker" in marker.message
 
 
 def test_only_static_comparisons_that_never_hold_are_errors() -> None:

@@ -132,6 +132,20 @@ def test_scene_has_a_node_per_object_and_collision_geom_at_mujocos_pose(course, 
     assert set(scene.free_objects) == {"objects/large_sphere", "objects/high_wall", "objects/small_sphere"}
 
 
+def test_markers_are_drawn_see_through_where_the_spec_puts_them() -> None:
+    example = REPO / "examples" / "03_two_level_reach.genhrl"
+    program = check_path(example).program
+    compiled = build_model(program, spec_dir=example.parent).scene
+    scene = build_viewer_scene(compiled, robot_mjcf=None)
+    shapes = {node.path: node for node in scene.nodes if node.shape is not None}
+    for name in ("post_a", "post_b"):
+        obj, node = program.object(name), shapes[f"objects/{name}"]
+        assert obj.marker
+        assert node.shape.radius == pytest.approx(obj.radius) and node.material.opacity == pytest.approx(0.5)
+        np.testing.assert_allclose(node.transform[:3, 3], obj.pos, atol=1e-9)
+    assert scene.free_objects == {}
+
+
 def _visual_mjcf() -> Path:
     mjcf = Path(os.environ["MENAGERIE_ROOT"]) / "unitree_g1" / "scene_mjx.xml"
     if not (mjcf.parent / "assets" / "pelvis.STL").is_file():

@@ -37,6 +37,6 @@ BUILTINS: dict[str, Builtin] = {
         Builtin("dot", "dot(a: 3-vector, b: 3-vector) -> scalar", "Dot product.", 2, 2),
         Builtin("tilt", "tilt(part) -> rad", "Angle between a robot part's z axis (or the root body's, for the robot) and the world's z axis.", 1, 1),
         Builtin("upright", "upright(part, max_tilt: angle) -> bool", "`tilt(part) < max_tilt`.", 2, 2),
-        Builtin("contact", "contact(part, object) -> bool", "True while a robot part (or, for the robot itself, any of its collision geoms) touches a scene object or `floor`.", 2, 2),
+        Builtin("contact", "contact(part, object) -> bool", "True while a robot part (or, for the robot itself, any of its collision geoms) touches a scene object or `floor`; not a marker, which nothing touches.", 2, 2),
     )
 }

@@ -267,6 +267,16 @@ def _contact(lowerer, node: ast.Call):
         what = other.describe() if isinstance(other, Entity) else other.type.describe()
         lowerer.error(codes.BAD_ARGUMENTS, node.args[1].span, f"`contact` needs a scene object or `floor` as its second argument, found {what}")
         return None
+    geometry = lowerer.scope.objects.get(other.name) if other.kind == "object" else None
+    if geometry is not None and geometry.object.marker:
+        from genhrl_dsl.syntax.format_expr import render_expr
+
+        lowerer.error(
+            codes.BAD_ARGUMENTS, node.args[1].span,
+            f"`{other.name}` is a marker, which never collides, so this contact can never happen",
+            help=f"to reach the marker, compare a distance, e.g. `dist({render_expr(node.args[0])}, {other.name}) < 0.1 m`",
+        )
+        return None
     robot = lowerer.scope.robot
     if part.kind == "body" and part.name not in robot.collision_bodies:
         nearest = close_matches(part.name, sorted(robot.collision_bodies), n=3, cutoff=0.4)

@@ -228,7 +228,8 @@ MISPLACED_FIELD = _code(
 Reports fields that have no effect where they are: `radius` or `length` on a box, `size` on
 a sphere, cylinder or capsule, `length` on a sphere, `mass` on a static object (static objects
 are welded to the world), `static` and `free` together (the object is read as free), and
-`scale` on `auto_shape` (it normalises each comparison itself).
+`scale` on `auto_shape` (it normalises each comparison itself). On a marker, which is fixed
+and never collides, `mass` and `static` or `free` are errors: they contradict what a marker is.
 
 ## Why is this bad
 The field is ignored, so the task is not the one the author had in mind: a "200 kg" wall that is
@@ -405,12 +406,13 @@ BAD_ARGUMENTS = _code(
 Checks every builtin call against its signature (see the language reference): the number of
 arguments; `dist` and `dist_xy` take points (3-vectors in m, or a robot part or object; not the
 floor or a joint); `tilt`, `upright` and `contact` take the robot or one of its bodies;
-`contact`'s second argument is a scene object or `floor`, and its body must have a collision
-geom in the MJCF.
+`contact`'s second argument is a scene object or `floor` but not a marker, and its body must
+have a collision geom in the MJCF.
 
 ## Why is this bad
 The call has no meaning (the floor has no position), or none that can ever hold: a body without
-a collision geom never touches anything, so a success that needs its contact is unreachable.
+a collision geom never touches anything, and nothing ever touches a marker, so a success that
+needs such a contact is unreachable.
 
 ## Example
 ```

@@ -305,7 +305,7 @@ class ExpressionLowerer:
             return const(obj.size, vec3(LENGTH), span)
         if attribute == "mass":
             if obj.mass is None:
-                self.error(codes.UNKNOWN_ATTRIBUTE, name_span, f"static object `{obj.name}` has no mass")
+                self.error(codes.UNKNOWN_ATTRIBUTE, name_span, f"{'marker' if obj.marker else 'static object'} `{obj.name}` has no mass")
                 return None
             return const(obj.mass, scalar(Dim(mass=1)), span)
         if attribute in ("vel", "angvel"):

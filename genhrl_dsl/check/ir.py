@@ -164,6 +164,9 @@ class SceneObject(IRNode):
     mass: float | None
     friction: float
     movable: bool
+    marker: bool = False
+    """Fixed in place like a static object, but never collides: it has no contact pairs at all,
+    so the robot and other objects pass through it (a goal or waypoint to show, not an obstacle)."""
     span: Span | None = None
 
 

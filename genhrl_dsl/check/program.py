@@ -16,7 +16,7 @@ from genhrl_dsl.check.expressions import Entity, ExpressionLowerer, RobotScope, 
 from genhrl_dsl.check.geometry import ObjectGeometry, euler_to_quat
 from genhrl_dsl.check.robustness import robustness
 from genhrl_dsl.check.units import ANGLE, DIMENSIONLESS, LENGTH, MASS, TIME
-from genhrl_dsl.diagnostics import Diagnostic, Span
+from genhrl_dsl.diagnostics import Diagnostic, Severity, Span
 from genhrl_dsl.robots.binding import RobotBinding, binding_for_mjcf, get_binding, BINDINGS
 from genhrl_dsl.robots.resolve import RobotResolutionError
 from genhrl_dsl.robots.tables import RobotTables, find_name, load_tables, suggest
@@ -273,10 +273,21 @@ class ProgramBuilder:
         shape = decl.shape
         where = f"a {shape} (`{decl.name.name}`)"
         allowed = {"box": ("size",), "sphere": ("radius",), "cylinder": ("radius", "length"), "capsule": ("radius", "length")}[shape]
-        fields = _fields(self.lowerer, decl.fields, allowed + ("pos", "euler", "mass", "friction", "static", "free"), where)
-        if "static" in fields and "free" in fields:
+        fields = _fields(self.lowerer, decl.fields, allowed + ("pos", "euler", "mass", "friction", "static", "free", "marker"), where)
+        marker = "marker" in fields
+        if marker:
+            self.diagnostics += [
+                codes.MISPLACED_FIELD.at(
+                    fields[other].key.span, f"`{decl.name.name}` is declared both a marker and {other}",
+                    help="a marker is fixed in place and never collides; keep `marker;` for a goal to show, "
+                    "or remove it for an object the robot can touch",
+                    severity=Severity.ERROR,
+                )
+                for other in ("static", "free") if other in fields
+            ]
+        elif "static" in fields and "free" in fields:
             self.diagnostics.append(codes.MISPLACED_FIELD.at(fields["free"].key.span, f"`{decl.name.name}` is declared both static and free", severity=None))
-        movable = "free" in fields
+        movable = "free" in fields and not marker
         ok = True
 
         def required(key: str, dim, kind: str = "scalar"):
@@ -319,7 +330,15 @@ class ProgramBuilder:
                 self.diagnostics.append(codes.SHAPE_MISMATCH.at(fields["euler"].value.span, "`euler` needs three angles [rx, ry, rz]"))
         mass = None
         if "mass" in fields:
-            if not movable:
+            if marker:
+                self.diagnostics.append(
+                    codes.MISPLACED_FIELD.at(
+                        fields["mass"].key.span, f"marker `{decl.name.name}` has no mass: it never collides, so nothing can push it",
+                        help="remove `mass`; declare the object `free;` instead of `marker;` if the robot should push it",
+                        severity=Severity.ERROR,
+                    )
+                )
+            elif not movable:
                 self.diagnostics.append(
                     codes.MISPLACED_FIELD.at(
                         fields["mass"].key.span, f"`mass` on static object `{decl.name.name}` has no effect",
@@ -353,6 +372,7 @@ class ProgramBuilder:
             mass=mass,
             friction=friction,
             movable=movable,
+            marker=marker,
             span=decl.span,
         )
 

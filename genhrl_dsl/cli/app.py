@@ -12,7 +12,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(
         prog="genhrlc",
-        description="Check, format and compile .genhrl skill specifications.",
+        description="Check, format, compile and train .genhrl skill specifications.",
     )
     parser.add_argument("--version", action="version", version=f"genhrlc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -63,8 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
     explain.set_defaults(handler=commands.explain)
 
     from genhrl_dsl.cli.generate import add_generate_parser
+    from genhrl_dsl.cli.train import add_train_parsers
     from genhrl_dsl.viz.cli import add_view_parser
 
+    add_train_parsers(sub)
     add_view_parser(sub)
     add_generate_parser(sub)
 

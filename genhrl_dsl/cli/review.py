@@ -26,7 +26,7 @@ def render_review(program: ir.Program, *, color: bool = False) -> str:
     for obj in program.scene.objects:
         extent = f"r {obj.radius:g} m" if obj.shape == "sphere" else "size " + " x ".join(f"{v:g}" for v in obj.size) + " m"
         mass = f", {obj.mass:g} kg" if obj.mass is not None else ""
-        lines.append(f"  {obj.name:<16} {obj.shape:<8} {extent} at [{', '.join(f'{v:g}' for v in obj.pos)}] m, {'free' if obj.movable else 'static'}{mass}")
+        lines.append(f"  {obj.name:<16} {obj.shape:<8} {extent} at [{', '.join(f'{v:g}' for v in obj.pos)}] m, {'marker' if obj.marker else 'free' if obj.movable else 'static'}{mass}")
     lines.append(bold("hierarchy") + dim(" (execution order; level 0 = primitive)"))
     skills = {s.name: s for s in program.skills}
 

@@ -6,7 +6,8 @@ list explicit `<pair>`s, so object geoms are contype = conaffinity = 0 too and t
 pairs: every robot collision geom with every object, every free object with the floor, and
 every two objects of which at least one is free. Two static objects, or a static object and the
 floor, are never paired: both sides are welded to the world, so the contact could move nothing
-(MuJoCo would give it a zero Jacobian) and would only cost slots.
+(MuJoCo would give it a zero Jacobian) and would only cost slots. A marker is in no pair at all:
+it never collides, so it costs the contact solver nothing.
 
 MJX support. MJX 3.17's collision table (`_COLLISION_FUNC` in
 `mujoco/mjx/_src/collision_driver.py`) pairs planes, spheres, capsules and boxes with each
@@ -116,6 +117,7 @@ def plan_pairs(
     by_body: dict[str, list[GeomRef]] = {}
     for geom in robot_geoms:
         by_body.setdefault(geom.body, []).append(geom)
+    objects = tuple(obj for obj in objects if not obj.marker)
     for obj in objects:
         kind = SHAPE_TYPES[obj.shape]
         for body, geoms in by_body.items():

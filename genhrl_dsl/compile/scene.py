@@ -12,9 +12,11 @@ visual elements (`discard_visual`: meshes, materials, textures and non-colliding
 model compiles without the mesh files and `scene.xml` references no file at all. Each object
 becomes a body named as in the spec with one geom of the same name (box half sizes = size / 2,
 sphere [r], cylinder and capsule [r, length / 2]) at its declared pose; a free object gets a
-free joint `<name>_free` and its mass, a static one is welded to the world. Contact pairs follow
-`genhrl_dsl.compile.contacts`. Keyframes get the objects' declared poses appended, so resetting
-to a keyframe puts every object where the spec says.
+free joint `<name>_free` and its mass, a static one or a marker is welded to the world. Every
+object geom has contype = conaffinity = 0 and collides only through the pairs of
+`genhrl_dsl.compile.contacts`; a marker gets none, so it is drawn but never collides. Keyframes
+get the objects' declared poses appended, so resetting to a keyframe puts every object where
+the spec says.
 """
 
 from __future__ import annotations
@@ -49,6 +51,9 @@ PALETTE = (
     (0.47, 0.67, 0.19), (0.30, 0.75, 0.93), (0.64, 0.08, 0.18), (0.95, 0.50, 0.70),
 )
 """Object colours for viewers, in scene order (MATLAB's line colours, then pink)."""
+
+MARKER_ALPHA = 0.5
+"""Opacity of a marker's geom: see-through, so a viewer shows it as something to pass through."""
 
 FLOOR_NAME = "floor"
 """Name of the floor the scene adds when the robot's binding has none."""
@@ -227,7 +232,7 @@ def _add_object(spec: mujoco.MjSpec, obj: ir.SceneObject, colour: tuple[float, f
         name=obj.name,
         type=mujoco.mjtGeom(SHAPE_TYPES[obj.shape]),
         size=list(geom_size(obj)),
-        rgba=[*colour, 1.0 if obj.movable else 0.85],
+        rgba=[*colour, MARKER_ALPHA if obj.marker else 1.0 if obj.movable else 0.85],
         contype=0,
         conaffinity=0,
         condim=CONDIM,

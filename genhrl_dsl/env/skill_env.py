@@ -145,11 +145,22 @@ class SkillEnv(Env):
         return self._reset(rng)
 
     def step(self, state: State, action: jax.Array) -> State:
-        info = state.info
-        restart = info["ended"] > 0  # the previous step ended the episode: count afresh
         action = jnp.clip(jnp.asarray(action, jnp.float32), -1.0, 1.0)
-        targets = self.default_ctrl + self.action_scale * action
-        data = physics.control_step(self.model, state.pipeline_state, targets, self.substeps)
+        data = physics.control_step(self.model, state.pipeline_state, self.joint_targets(action), self.substeps)
+        return self.transition(state.info, data, action)
+
+    # ------------------------------------------------------------ pieces of a step
+
+    def joint_targets(self, action: jax.Array) -> jax.Array:
+        """Position targets of a clipped action: the keyframe's controls plus the scaled action."""
+        return self.default_ctrl + self.action_scale * action
+
+    def transition(self, info: dict[str, jax.Array], data: mjx.Data, action: jax.Array) -> State:
+        """The state after a control step that reached the settled `data` under the clipped
+        `action`: this skill's observation, reward, dwell counters and ending. No physics runs
+        here, so a trainer can advance physics once and judge it by several skills (a parent
+        and the child it is running)."""
+        restart = info["ended"] > 0  # the previous step ended the episode: count afresh
         inputs = gather(self.tables, data, action)
         diverged = self.common.diverged(data.qpos, data.qvel)
         steps = jnp.where(restart, 0, info["elapsed_steps"]) + 1
@@ -198,7 +209,11 @@ class SkillEnv(Env):
     def start_from(self, qpos: jax.Array, qvel: jax.Array, rng: jax.Array) -> State:
         """A fresh episode at the physical state (qpos, qvel); counters at zero."""
         data = mjx.make_data(self.model).replace(qpos=qpos, qvel=qvel, ctrl=self.default_ctrl)
-        data = physics.settle(self.model, data)
+        return self.begin(physics.settle(self.model, data), rng)
+
+    def begin(self, data: mjx.Data, rng: jax.Array) -> State:
+        """A fresh episode of this skill at the settled `data`, as it is (mid-motion when a parent
+        hands over to this skill): counters and last action at zero, no physics."""
         action = jnp.zeros((self.tables.nu,), jnp.float32)
         inputs = gather(self.tables, data, action)
         diverged = self.common.diverged(data.qpos, data.qvel)

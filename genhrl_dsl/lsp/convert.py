@@ -125,7 +125,7 @@ def document_symbols(module: ast.Module | None, index: SymbolIndex, lines: LineI
             found.append(symbol(item.name.name, types.SymbolKind.Module, item, item.name, f"robot: {item.source.value}"))
         elif isinstance(item, ast.SceneDecl):
             objects = [
-                symbol(o.name.name, types.SymbolKind.Object, o, o.name, o.shape + (", free" if _is_free(o) else ", static"))
+                symbol(o.name.name, types.SymbolKind.Object, o, o.name, f"{o.shape}, {_mobility(o)}")
                 for o in item.objects
             ]
             found.append(symbol(item.name.name, types.SymbolKind.Namespace, item, item.name, "scene", objects))
@@ -158,5 +158,7 @@ def _skill_parts(decl: ast.SkillDecl, symbol) -> list[types.DocumentSymbol]:
     return parts
 
 
-def _is_free(decl: ast.ObjectDecl) -> bool:
-    return any(field.key.name == "free" and field.value is None for field in decl.fields)
+def _mobility(decl: ast.ObjectDecl) -> str:
+    """How the checker reads the object: a marker, else free, else static (the default)."""
+    flags = {field.key.name for field in decl.fields if field.value is None}
+    return next((flag for flag in ("marker", "free") if flag in flags), "static")

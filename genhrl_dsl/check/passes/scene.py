@@ -1,5 +1,6 @@
 """Scene checks (GH6xx): objects that penetrate each other, the robot or the floor, float, or
-cannot move the way a skill's success needs.
+cannot move the way a skill's success needs. Markers never collide, so they may overlap
+anything and float anywhere; nothing rests on them either.
 
 Collision tests run in two phases. The broad phase compares world axis-aligned boxes in pure
 Python; it is exact for two axis-aligned boxes and for two spheres. Only pairs it cannot decide
@@ -35,7 +36,7 @@ POSE_ATTRIBUTES = frozenset({"pos", "vel", "angvel", "up", "top", "bottom", "fro
 
 
 def run(program: ir.Program, context: ProgramContext) -> list[Diagnostic]:
-    objects = [ObjectGeometry(obj) for obj in program.scene.objects]
+    objects = [ObjectGeometry(obj) for obj in program.scene.objects if not obj.marker]
     diagnostics = _object_overlaps(objects, context)
     if context.binding is not None and context.tables is not None:
         diagnostics += _robot_overlaps(objects, context)
@@ -345,11 +346,12 @@ def _static_objects_expected_to_move(program: ir.Program, context: ProgramContex
             if read is None:
                 continue
             obj = read.base.name
+            kind = "a marker" if program.object(obj).marker else "static"
             diagnostics.append(codes.STATIC_MOVES.at(
                 read.span,
-                f"`{obj}` is static, so `{obj}.{read.name.name}` never changes"
+                f"`{obj}` is {kind}, so `{obj}.{read.name.name}` never changes"
                 f" and this comparison in the success of `{skill.name}` never holds",
-                labels=(Label(span=context.object_decls[obj].name.span, message=f"`{obj}` is declared static"),),
+                labels=(Label(span=context.object_decls[obj].name.span, message=f"`{obj}` is declared {kind}"),),
                 help=f"declare `{obj}` `free;` with a `mass` if the robot should move it",
             ))
     return diagnostics

@@ -12,7 +12,7 @@ OVERLAP = _code("GH601", "objects-overlap", Severity.ERROR, "Two scene objects p
 Reports two objects whose shapes penetrate each other by more than 1 cm at their declared
 poses (exactly for axis-aligned boxes and for spheres, with trimesh and FCL otherwise), once
 per object, against the first one it overlaps. Touching, such as a ball resting on a block, is
-fine.
+fine, and so is any overlap with a marker (`marker;`), which never collides.
 
 ## Why is this bad
 MuJoCo resolves the penetration at the first step by pushing the objects apart violently, so
@@ -36,7 +36,8 @@ ROBOT_OVERLAP = _code("GH602", "object-overlaps-robot", Severity.ERROR, "A scene
 ## What it does
 Places the robot's bodies at their start keyframe (a sphere of the binding's body radius per
 body, joined to its parent by a capsule) and reports an object that penetrates them by more
-than 1 cm, naming the body and the area the robot starts in.
+than 1 cm, naming the body and the area the robot starts in. Markers are left out: the robot
+passes through them.
 
 ## Why is this bad
 Every episode of the first skill starts with the robot inside the object: the contact solver
@@ -56,7 +57,8 @@ object crate : box { size [0.5, 0.5, 0.5] m; pos [1.5, 2, 0.25] m; static; }
 FLOATING = _code("GH603", "floating-object", Severity.WARNING, "An object above the floor that rests on nothing.", """
 ## What it does
 Reports an object whose bottom is more than 1 cm above the floor with no other object's top
-under it, with an unsafe fix that lowers it onto what is below.
+under it, with an unsafe fix that lowers it onto what is below. A marker may float (a goal in
+mid-air is what it is for) and holds nothing up.
 
 ## Why is this bad
 A free object drops at the first step, so the scene the skills were written for exists only at
@@ -79,7 +81,8 @@ BURIED = _code("GH604", "buried-object", Severity.ERROR, "An object whose bottom
 Reports an object whose bottom is more than 1 cm below the floor, with an unsafe fix that
 raises it onto the floor: an error for a free object, a warning for a static one (static
 objects are welded to the world and never collide with the floor, so a sunk one is legal, but
-its `size`, `bottom` and `pos` then describe a part nobody can see or touch).
+its `size`, `bottom` and `pos` then describe a part nobody can see or touch). A marker may
+reach below the floor: it never collides with it.
 
 ## Why is this bad
 MuJoCo pushes a penetrating free object out of the floor violently at the first step, so every

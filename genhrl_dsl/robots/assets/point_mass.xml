@@ -12,10 +12,12 @@
   them; they give the checker honest bounds on where the mass can be.
   Without a vertical joint the floor contact carries no load; condim 1 (frictionless) keeps it
   from fighting the actuators, while the geom still collides with objects a scene adds.
-  MJX-friendly: slide joints, a sphere, a plane, position actuators; no meshes.
+  MJX-friendly: slide joints, a sphere, a plane, position actuators; no meshes. The solver
+  iteration caps are the G1's (g1_mjx.xml): under vmap MJX's solver loops run until the slowest
+  env converges, so a mass pressing on a goal marker would otherwise cost every env 100 iterations.
 -->
 <mujoco model="point_mass">
-  <option timestep="0.004"/>
+  <option timestep="0.004" iterations="5" ls_iterations="8"/>
 
   <worldbody>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" condim="1"

@@ -1,0 +1,1 @@
+"""Evaluation: zero-shot composition of a trained hierarchy, and what `genhrlc eval` writes."""

@@ -1,0 +1,1 @@
+"""Training: PPO on the compiled skill envs, depth first through the hierarchy."""
