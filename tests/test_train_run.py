@@ -186,13 +186,13 @@ def test_a_run_killed_with_sigkill_continues_from_its_last_checkpoint(tmp_path) 
                "--steps", "3000000", "--checkpoint-every", "0.5"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     checkpoints = run / "skills" / "reach_a" / "checkpoints"
-    process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and len(checkpoint_steps(checkpoints)) < 2 and process.poll() is None:
-        time.sleep(0.2)
-    assert process.poll() is None, process.stderr.read().decode()
-    process.send_signal(signal.SIGKILL)
-    process.wait()
+    with subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) as process:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and len(checkpoint_steps(checkpoints)) < 2 and process.poll() is None:
+            time.sleep(0.2)
+        assert process.poll() is None, "the run ended before it could be killed"
+        process.send_signal(signal.SIGKILL)
+        process.wait()
     kept = max(checkpoint_steps(checkpoints))
     before = History.read(run / "skills" / "reach_a" / "history.jsonl")
     finished = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600)
