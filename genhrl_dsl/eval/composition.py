@@ -116,12 +116,8 @@ def run_policy(
     record: bool = False,
 ) -> Rollouts:
     """The root skill's task policy (`acts[root]`) drives, choosing among its frozen children."""
-    program = _program(envs)
-    root = root or root_of(program)
-    obstacles = tuple(obstacles or obstacles_of(program, root))
-    limit = max_steps if max_steps is not None else program.skill(root).timeout_steps
-    controllers = (skill_controller(envs, acts, root),)
-    return _run(envs[root], controllers, tuple(envs[o] for o in obstacles), obstacles, episodes, seed, limit, record)
+    root = root or root_of(_program(envs))
+    return _run_root(envs, skill_controller(envs, acts, root), root, obstacles, episodes, seed, max_steps, record)
 
 
 def run_flat(
@@ -136,12 +132,16 @@ def run_flat(
     record: bool = False,
 ) -> Rollouts:
     """A flat policy over joint targets (`genhrlc train --flat`) drives the root skill's env."""
+    root = root or root_of(_program(envs))
+    return _run_root(envs, primitive_controller(envs[root], act), root, obstacles, episodes, seed, max_steps, record)
+
+
+def _run_root(envs, controller: Controller, root: str, obstacles, episodes: int, seed: int, max_steps: int | None, record: bool) -> Rollouts:
+    """One controller drives the root skill's episode (default limit: the root's timeout)."""
     program = _program(envs)
-    root = root or root_of(program)
     obstacles = tuple(obstacles or obstacles_of(program, root))
     limit = max_steps if max_steps is not None else program.skill(root).timeout_steps
-    controllers = (primitive_controller(envs[root], act),)
-    return _run(envs[root], controllers, tuple(envs[o] for o in obstacles), obstacles, episodes, seed, limit, record)
+    return _run(envs[root], (controller,), tuple(envs[o] for o in obstacles), obstacles, episodes, seed, limit, record)
 
 
 def cumulative_completion(fired: np.ndarray, first_step: np.ndarray) -> np.ndarray:

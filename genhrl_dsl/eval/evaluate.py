@@ -31,8 +31,9 @@ from genhrl_dsl.env import SkillEnv, TaskBuild, build_task
 from genhrl_dsl.eval.composition import obstacles_of, root_of, run_flat, run_policy, run_sequence
 from genhrl_dsl.eval.report import FLAT, HIERARCHY, TASK_POLICY, format_table1, plot_curves, write_eval_json
 from genhrl_dsl.train.networks import policy_fn
+from genhrl_dsl.train.checkpoint import has_policy
 from genhrl_dsl.train.progress import History, Report
-from genhrl_dsl.train.run import RUN_FILE, load_frozen_policy
+from genhrl_dsl.train.run import RUN_FILE, load_frozen_policy, subtree
 
 
 class EvalError(Exception):
@@ -76,10 +77,10 @@ def evaluate_run(run_dir: Path, *, seeds: int = 5, episodes: int = 64) -> EvalRe
     obstacles = obstacles_of(program, root)
     task = build_task(program, spec_dir=spec_dir)
     envs = {skill.name: SkillEnv(task, skill.name) for skill in program.skills}
-    trained = {name for name in envs if (run_dir / "skills" / name / "policy.json").is_file()}
+    trained = {name for name in envs if has_policy(run_dir / "skills" / name)}
     acts = {name: policy_fn(*load_frozen_policy(run_dir / "skills" / name)) for name in trained}
-    subtree = _subtree(program, root)
-    sequence = tuple(name for name in program.training_order if name in subtree and program.skill(name).is_primitive)
+    branch = subtree(program, root)
+    sequence = tuple(name for name in branch if program.skill(name).is_primitive)
     total = seeds * episodes
     report = Report(run_dir / "report.json")
     runs: dict[str, object] = {}
@@ -87,11 +88,11 @@ def evaluate_run(run_dir: Path, *, seeds: int = 5, episodes: int = 64) -> EvalRe
     if set(sequence) <= trained:
         runs[HIERARCHY] = lambda record: run_sequence(envs, acts, sequence=sequence, obstacles=obstacles, episodes=total, record=record)
         env_steps[HIERARCHY] = _steps(report, sequence)
-    if set(subtree) <= trained:
+    if set(branch) <= trained:
         runs[TASK_POLICY] = lambda record: run_policy(envs, acts, root=root, obstacles=obstacles, episodes=total, record=record)
-        env_steps[TASK_POLICY] = _steps(report, subtree)
+        env_steps[TASK_POLICY] = _steps(report, branch)
     flat_dir = run_dir / "flat" / root
-    if (flat_dir / "policy.json").is_file():
+    if has_policy(flat_dir):
         flat_act = policy_fn(*load_frozen_policy(flat_dir))
         runs[FLAT] = lambda record: run_flat(envs, flat_act, root=root, obstacles=obstacles, episodes=total, record=record)
         env_steps[FLAT] = int(report.skill(root, "flat").get("env_steps", 0))
@@ -116,11 +117,6 @@ def evaluate_run(run_dir: Path, *, seeds: int = 5, episodes: int = 64) -> EvalRe
         program=program, spec_dir=spec_dir, task=task, obstacles=obstacles, completion=completion,
         table=format_table1(list(obstacles), completion), eval_json=eval_json, curves=curves, replay=replay,
     )
-
-
-def _subtree(program: ir.Program, name: str) -> tuple[str, ...]:
-    skill = program.skill(name)
-    return tuple(member for child in skill.children for member in _subtree(program, child)) + (name,)
 
 
 def _steps(report: Report, skills) -> int:

@@ -38,7 +38,7 @@ from genhrl_dsl.atomic import write_atomic
 from genhrl_dsl.check import ir
 from genhrl_dsl.env import SkillEnv, StateBank, TaskBuild, build_task
 from genhrl_dsl.train.checkpoint import (
-    POLICY_SPEC_FILE,
+    has_policy,
     latest_checkpoint,
     load_policy,
     read_policy_spec,
@@ -110,7 +110,7 @@ class Workspace:
         return self.run_dir / ("flat" if flat else "skills") / name
 
     def is_trained(self, name: str, *, flat: bool = False) -> bool:
-        return (self.skill_dir(name, flat=flat) / POLICY_SPEC_FILE).is_file()
+        return has_policy(self.skill_dir(name, flat=flat))
 
     # ------------------------------------------------------------ envs and frozen skills
 
@@ -134,10 +134,9 @@ class Workspace:
     def act(self, name: str) -> Act:
         """The trained policy of `name`, frozen (deterministic)."""
         if name not in self._acts:
-            directory = self.skill_dir(name)
-            if not (directory / POLICY_SPEC_FILE).is_file():
+            if not self.is_trained(name):
                 raise TrainError(f"skill `{name}` has no trained policy in {self.run_dir}; train it first")
-            self._acts[name] = policy_fn(*load_frozen_policy(directory))
+            self._acts[name] = policy_fn(*load_frozen_policy(self.skill_dir(name)))
         return self._acts[name]
 
     def training_env(self, name: str, *, flat: bool):
@@ -146,7 +145,7 @@ class Workspace:
         skill = self.program.skill(name)
         if flat or skill.is_primitive:
             return self.skill_env(name), "joints"
-        members = [member for member in self.subtree(name) if member != name]
+        members = [member for member in subtree(self.program, name) if member != name]
         envs = {member: self.skill_env(member) for member in [*members, name]}
         acts = {member: self.act(member) for member in members}
         return option_env(envs, acts, name), "options"
@@ -162,14 +161,17 @@ class Workspace:
             return self.options.max_env_steps
         if not flat:
             return self.program.skill(name).train.max_steps or 0
-        spent = [self.report.skill(member).get("env_steps") for member in self.subtree(name)]
+        branch = subtree(self.program, name)
+        spent = [self.report.skill(member).get("env_steps") for member in branch]
         if all(isinstance(steps, int) for steps in spent):
             return int(sum(spent))
-        return int(sum(self.program.skill(member).train.max_steps or 0 for member in self.subtree(name)))
+        return int(sum(self.program.skill(member).train.max_steps or 0 for member in branch))
 
-    def subtree(self, name: str) -> list[str]:
-        skill = self.program.skill(name)
-        return [member for child in skill.children for member in self.subtree(child)] + [name]
+
+def subtree(program: ir.Program, name: str) -> tuple[str, ...]:
+    """Skill `name` and everything below it, children before their parent (training order)."""
+    skill = program.skill(name)
+    return tuple(member for child in skill.children for member in subtree(program, child)) + (name,)
 
 
 def load_frozen_policy(directory: Path) -> tuple[PolicySpec, PolicyParams]:
