@@ -7,6 +7,10 @@
     the same terms, evaluated on the same batch of states. The hand-written versions are checked
     to give the same values before they are timed.
 
+With `--contact-scope skill`, (a) builds each skill's env on its contact scope (the robot paired
+only with the objects the skill observes or reads, as `genhrlc train` does) instead of the whole
+scene's pairs.
+
 Every figure is a median over repeats of a jitted `lax.scan` of `--steps` control steps (a) or a
 jitted vmapped evaluation (b), after a warm-up call that compiles. Run from the project root:
 
@@ -76,10 +80,11 @@ def raw_rollout(env: SkillEnv, steps: int):
     return jax.jit(run)
 
 
-def sweep(build, batches: list[int], steps: int, repeats: int, skills: tuple[str, ...]) -> list[tuple]:
+def sweep(build, batches: list[int], steps: int, repeats: int, skills: tuple[str, ...], scoped: bool) -> list[tuple]:
     rows = []
     for name in skills:
-        env = SkillEnv(build, name)
+        env = SkillEnv(build_task(build.program, spec_dir=SPEC.parent, skill=name) if scoped else build, name)
+        print(f"(a) {name}: {env.build.scene.model.npair} contact pairs, {env.tables.ncon} contact slots", flush=True)
         env_run, raw_run = env_rollout(env, steps), raw_rollout(env, steps)
         for batch in batches if name == SWEEP_SKILL else batches[-1:]:
             keys = jax.random.split(jax.random.PRNGKey(0), batch)
@@ -199,6 +204,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--skills", nargs="+", default=list(SKILLS))
     parser.add_argument("--part", choices=("a", "b", "both"), default="both")
+    parser.add_argument("--contact-scope", choices=("full", "skill"), default="full", help="(a): every pair, or the skill's scope")
     arguments = parser.parse_args()
     result = check_path(SPEC)
     assert result.program is not None, [d.message for d in result.errors]
@@ -208,7 +214,7 @@ def main() -> None:
     if arguments.part in ("b", "both"):
         terms_benchmark(build, arguments.batches[-1], arguments.repeats * 10)
     if arguments.part in ("a", "both"):
-        sweep(build, arguments.batches, arguments.steps, arguments.repeats, tuple(arguments.skills))
+        sweep(build, arguments.batches, arguments.steps, arguments.repeats, tuple(arguments.skills), arguments.contact_scope == "skill")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import pytest
 from genhrl_dsl.check import check_path, ir
 from genhrl_dsl.compile import build_model
 from genhrl_dsl.compile.contacts import MAX_CONTACT_SLOTS
+from genhrl_dsl.compile.lookup import check_members, skill_scope
 from genhrl_dsl.compile.manifest import Manifest, make_manifest
 from genhrl_dsl.compile.output import compile_program
 from genhrl_dsl.diagnostics import lookup_code
@@ -148,6 +149,30 @@ def test_pairs_skip_static_pairs_and_take_the_lower_friction(yard) -> None:
     crate_ball = pairs[frozenset(("crate", "ball"))]
     assert scene.model.pair_friction[crate_ball.pair_index][0] == pytest.approx(0.6)
     assert all(p.condim == 3 for p in pairs.values())
+
+
+def test_a_skill_scope_pairs_the_robot_only_with_what_the_skill_sees_or_reads(yard) -> None:
+    program, full = yard
+    scope = skill_scope(program, "reach_wall")
+    assert scope == {"wall", "ball", "block"}  # observed, and read by `contact(..., block)`
+    scoped = build_model(program, contact_scope=scope)
+    assert scoped.diagnostics == ()
+    tables = scoped.scene.tables
+    objects = {obj.name for obj in program.scene.objects}
+    robot_objects = {side for p in tables.contact_pairs if p.kind == "robot_object" for side in p.sides} & objects
+    assert robot_objects == scope
+    kept = {frozenset(p.sides) for p in full.tables.contact_pairs if p.kind in ("object_object", "object_floor")}
+    assert {frozenset(p.sides) for p in tables.contact_pairs if p.kind in ("object_object", "object_floor")} == kept
+    assert tables.ncon < full.tables.ncon and tables.nq == full.tables.nq and tables.nv == full.tables.nv
+    assert tables.pairs_between("left_ankle_roll_link", "block") and not tables.pairs_between("left_ankle_roll_link", "crate")
+
+
+def test_a_scope_that_leaves_out_a_read_contact_is_reported_for_that_skill(yard) -> None:
+    program, _ = yard
+    build = build_model(program, contact_scope=frozenset({"wall"}))
+    assert build.diagnostics == ()  # reach_wall's own scope is larger: it is not built on this model
+    reported = check_members(program, build.scene.tables)  # as if it were
+    assert [d.code for d in reported] == ["GH803"] and "block" in reported[0].message
 
 
 def test_a_cylinder_meets_the_robot_through_the_capsules_of_its_feet(tmp_path) -> None:

@@ -58,6 +58,9 @@ def _check(loaded: LoadedSources, spec_dir: Path, root: Path, *, lint: bool, pas
 
         for run in all_passes() + (lint_passes() if lint else []):
             diagnostics.extend(run(program, builder.context, loaded) if _wants_sources(run) else run(program, builder.context))
+        from genhrl_dsl.check.passes.rewards import with_reward_ranges
+
+        program = with_reward_ranges(program, builder.context)
     errors = any(d.severity is Severity.ERROR for d in diagnostics)
     return CheckResult(None if errors else program, _sorted(diagnostics), loaded.sources, builder.context, loaded)
 

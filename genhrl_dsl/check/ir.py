@@ -227,6 +227,10 @@ class Skill(IRNode):
     timeout_steps: int
     train: TrainConfig
     span: Span | None = None
+    reward_range: tuple[float, float] | None = None
+    """Bounds of the reward per second over the reachable states (the sum of the terms' bounds by
+    the checker's interval analysis); None when a term is unbounded or the analysis did not run.
+    The trainer values a success and a failure with it (`genhrl_dsl.train.ppo`)."""
 
     @property
     def is_primitive(self) -> bool:

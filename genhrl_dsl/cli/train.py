@@ -44,6 +44,11 @@ def add_train_parsers(subparsers) -> None:
     train.add_argument("--envs", type=_positive, metavar="N", help="parallel envs (default: the spec's `train { envs }`)")
     train.add_argument("--steps", type=_positive, metavar="N", help="env-step budget per skill (default: the spec's budget)")
     train.add_argument("--seed", type=int, metavar="N", help="seed (default: the spec's)")
+    train.add_argument(
+        "--contact-scope", choices=("all", "observed"), default="all",
+        help="`observed`: pair the robot only with the objects each skill observes or reads, for speed "
+             "(default: all; `genhrlc eval` always collides everything)",
+    )
     train.add_argument("--checkpoint-every", type=_seconds, default=60.0, metavar="SECONDS", help="seconds between checkpoints (default: 60)")
     train.set_defaults(handler=train_command)
 
@@ -66,7 +71,7 @@ def train_command(arguments: argparse.Namespace) -> int:
     options = TrainOptions(
         run_dir=Path(arguments.output), skill=arguments.skill, flat=arguments.flat, devices=arguments.devices,
         num_envs=arguments.envs, max_env_steps=arguments.steps, seed=arguments.seed,
-        checkpoint_every_s=arguments.checkpoint_every,
+        checkpoint_every_s=arguments.checkpoint_every, contact_scope=arguments.contact_scope,
     )
 
     def finished(outcome) -> None:

@@ -9,6 +9,16 @@ floor, are never paired: both sides are welded to the world, so the contact coul
 (MuJoCo would give it a zero Jacobian) and would only cost slots. A marker is in no pair at all:
 it never collides, so it costs the contact solver nothing.
 
+Contact scope (`genhrlc train --contact-scope observed`). A skill's env may pair the robot with
+only some objects (`lookup.skill_scope`): those it observes or whose state or contacts its terms
+and predicates read, and those of its descendants, whose frozen policies run inside its physics.
+MJX's JAX implementation solves every slot of every pair, touching or not, so the step time grows
+with the pairs: the standard course's WalkToLowWall has 154 contact slots of the scene's 320.
+Objects keep their pairs with the floor and with each other, so nothing falls through the floor;
+the robot passes through an object out of scope, which is why it is opt-in: an obstacle that a
+skill neither sees nor reads may still be in its way (examples/03's wall is, for reach_b).
+`genhrlc compile`'s scene.xml and `genhrlc eval` use every pair.
+
 MJX support. MJX 3.17's collision table (`_COLLISION_FUNC` in
 `mujoco/mjx/_src/collision_driver.py`) pairs planes, spheres, capsules and boxes with each
 other and cylinders with planes, spheres, capsules and cylinders; it has no cylinder-box
@@ -109,9 +119,13 @@ def mjx_collides(type1: int, type2: int) -> bool:
 
 
 def plan_pairs(
-    objects: tuple[ir.SceneObject, ...], robot_geoms: tuple[GeomRef, ...], floor: GeomRef
+    objects: tuple[ir.SceneObject, ...],
+    robot_geoms: tuple[GeomRef, ...],
+    floor: GeomRef,
+    robot_objects: frozenset[str] | None = None,
 ) -> tuple[list[PlannedPair], list[Diagnostic]]:
-    """The pairs the scene adds (see the module docstring), and a GH801 for each it cannot add."""
+    """The pairs the scene adds (see the module docstring), and a GH801 for each it cannot add;
+    the robot meets only `robot_objects` when given (a skill's scope)."""
     pairs: list[PlannedPair] = []
     diagnostics: list[Diagnostic] = []
     by_body: dict[str, list[GeomRef]] = {}
@@ -120,7 +134,7 @@ def plan_pairs(
     objects = tuple(obj for obj in objects if not obj.marker)
     for obj in objects:
         kind = SHAPE_TYPES[obj.shape]
-        for body, geoms in by_body.items():
+        for body, geoms in by_body.items() if robot_objects is None or obj.name in robot_objects else ():
             usable = [g for g in geoms if mjx_collides(g.type, kind)]
             if not usable:
                 diagnostics.append(codes.UNSUPPORTED_COLLISION.at(

@@ -228,10 +228,28 @@ def _feet(model: mujoco.MjModel, robot: ir.Robot) -> tuple[str, ...]:
 _MEMBER_KIND = {"body": "bodies", "site": "sites", "joint": "joints"}
 
 
-def check_members(program: ir.Program, tables: SceneTables) -> list[Diagnostic]:
-    """A GH803 for each robot member or contact a skill reads that the compiled model lacks."""
+def skill_scope(program: ir.Program, skill_name: str) -> frozenset[str]:
+    """The objects the robot collides with in `skill_name`'s env (`contacts` explains why): those
+    it observes or whose state or contacts it reads, and its descendants'."""
+    skill = program.skill(skill_name)
+    scope = set(skill.observe)
+    for node in _nodes(skill):
+        if isinstance(node, ir.State) and node.quantity.startswith("object_"):
+            scope.add(node.target)
+        elif isinstance(node, ir.Contact) and node.other != "floor":
+            scope.add(node.other)
+    for child in skill.children:
+        scope |= skill_scope(program, child)
+    return frozenset(scope)
+
+
+def check_members(program: ir.Program, tables: SceneTables, scope: frozenset[str] | None = None) -> list[Diagnostic]:
+    """A GH803 for each robot member or contact a skill reads that the compiled model lacks; with
+    a contact `scope`, only the skills whose own scope lies within it are built on this model."""
     found: list[Diagnostic] = []
     for skill in program.skills:
+        if scope is not None and not skill_scope(program, skill.name) <= scope:
+            continue
         for node in _nodes(skill):
             if isinstance(node, ir.State) and node.target is not None:
                 kind = node.quantity.split("_")[0]

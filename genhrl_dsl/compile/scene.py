@@ -78,8 +78,11 @@ class SceneBuild:
     diagnostics: tuple[Diagnostic, ...]
 
 
-def build_model(program: ir.Program, *, spec_dir: Path | None = None) -> SceneBuild:
-    """Compile `program`'s robot and scene into one MuJoCo model (see the module docstring)."""
+def build_model(
+    program: ir.Program, *, spec_dir: Path | None = None, contact_scope: frozenset[str] | None = None
+) -> SceneBuild:
+    """Compile `program`'s robot and scene into one MuJoCo model (see the module docstring); with
+    `contact_scope`, the robot is paired only with those objects (`contacts.skill_scope`)."""
     import mujoco
 
     try:
@@ -100,7 +103,7 @@ def build_model(program: ir.Program, *, spec_dir: Path | None = None) -> SceneBu
 
     for index, obj in enumerate(program.scene.objects):
         _add_object(spec, obj, PALETTE[index % len(PALETTE)])
-    pairs, unsupported = plan_pairs(program.scene.objects, robot_geoms, floor)
+    pairs, unsupported = plan_pairs(program.scene.objects, robot_geoms, floor, contact_scope)
     if unsupported:
         return _failed(*unsupported)
     solref = (2 * spec.option.timestep, 1.0)
@@ -125,7 +128,7 @@ def build_model(program: ir.Program, *, spec_dir: Path | None = None) -> SceneBu
     if budget:
         return _failed(budget)
     tables = read_tables(model, program, contacts, robot_bodies, floor.name)
-    missing = check_members(program, tables)
+    missing = check_members(program, tables, contact_scope)
     if missing:
         return _failed(*missing)
     return SceneBuild(scene=CompiledScene(model=model, xml=spec.to_xml(), tables=tables), diagnostics=())

@@ -56,7 +56,7 @@ with warnings.catch_warnings():
 
 from genhrl_dsl.check import ir
 from genhrl_dsl.compile import CompiledScene, Manifest, build_model, make_manifest
-from genhrl_dsl.compile.lookup import SceneTables
+from genhrl_dsl.compile.lookup import SceneTables, skill_scope
 from genhrl_dsl.compile.state import TermInputs, gather
 from genhrl_dsl.compile.terms import CompiledFunction, compile_predicate, compile_term
 from genhrl_dsl.diagnostics import Diagnostic
@@ -73,6 +73,8 @@ class TaskBuild:
     program: ir.Program
     scene: CompiledScene
     manifest: Manifest
+    scope: frozenset[str] | None = None
+    """The objects the robot collides with; None: every object."""
 
 
 class SceneNotRealisable(Exception):
@@ -83,12 +85,15 @@ class SceneNotRealisable(Exception):
         self.diagnostics = diagnostics
 
 
-def build_task(program: ir.Program, *, spec_dir: Path | None = None) -> TaskBuild:
-    """Compile the program's scene and manifest once, for all of its skills' envs."""
-    build = build_model(program, spec_dir=spec_dir)
+def build_task(program: ir.Program, *, spec_dir: Path | None = None, skill: str | None = None) -> TaskBuild:
+    """Compile the program's scene and manifest once, for the envs that share them: every skill's
+    (all contact pairs), or with `skill` those of `skill`'s contact scope (`skill_scope`: the
+    robot meets only the objects it and its descendants observe or read)."""
+    scope = skill_scope(program, skill) if skill is not None else None
+    build = build_model(program, spec_dir=spec_dir, contact_scope=scope)
     if build.scene is None:
         raise SceneNotRealisable(build.diagnostics)
-    return TaskBuild(program=program, scene=build.scene, manifest=make_manifest(program, build.scene.tables))
+    return TaskBuild(program=program, scene=build.scene, manifest=make_manifest(program, build.scene.tables), scope=scope)
 
 
 def make_env(program: ir.Program, skill: str, *, bank: StateBank | None = None, spec_dir: Path | None = None) -> SkillEnv:
@@ -136,6 +141,12 @@ class SkillEnv(Env):
     @property
     def backend(self) -> str:
         return "mjx"
+
+    @property
+    def reward_range(self) -> tuple[float, float] | None:
+        """Bounds of one step's reward (the checker's per-second bounds times `ctrl_dt`), or None."""
+        bounds = self.skill.reward_range
+        return None if bounds is None else (bounds[0] * self.ctrl_dt, bounds[1] * self.ctrl_dt)
 
     @property
     def dt(self) -> float:

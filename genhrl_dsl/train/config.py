@@ -34,6 +34,10 @@ class PPOConfig(pydantic.BaseModel, frozen=True):
     value_hidden: tuple[int, ...]
     action_distribution: Literal["tanh_normal", "normal"] = "tanh_normal"
     """Joint actions: brax's tanh-squashed Gaussian, or a plain Gaussian that the env clips."""
+    terminal_values: bool = True
+    """Value a success as staying forever at the skill's best reward and a failure as staying
+    at its worst (`genhrl_dsl.train.ppo.terminal_values`), so that neither sign of the spec's
+    rewards makes ending an episode early the better policy."""
 
 
 _PRESETS: dict[str, PPOConfig] = {

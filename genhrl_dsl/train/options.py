@@ -261,6 +261,13 @@ class OptionEnv(Env):
         """One control step; an option lasts `info["control_steps"]` of them."""
         return self.parent.dt
 
+    @property
+    def reward_range(self) -> tuple[float, float] | None:
+        """Bounds of one option's reward: the parent's per-step bounds over its longest option."""
+        bounds = self.parent.reward_range
+        longest = int(self.max_steps.max())
+        return None if bounds is None else (min(bounds[0] * longest, 0.0), max(bounds[1] * longest, 0.0))
+
     def reset(self, rng: jax.Array) -> State:
         state = self.parent.reset(rng)
         return state.replace(info={**state.info, "control_steps": jnp.zeros((), jnp.int32)})

@@ -9,7 +9,8 @@ One `Trainer.update(carry, bank)`:
 1. resets one fresh start state per env (the reset pool) from that env's key;
 2. unrolls `unroll_length` steps of all envs with the stochastic policy; an env whose episode
    ended continues from its pool state. A success or failure terminates (no bootstrap), a
-   timeout truncates (`info["truncation"]`, masked the way brax's loss does);
+   timeout truncates (`info["truncation"]`, masked the way brax's loss does); the step that
+   succeeds or fails also earns its terminal value (`terminal_values`);
 3. appends the physical states at which episodes succeeded (before the swap) to `bank`;
 4. updates the observation statistics on the unroll, then runs `updates_per_batch` epochs of
    `num_minibatches` minibatches of whole env trajectories (a global permutation of the env
@@ -80,6 +81,24 @@ class _Endings:
     metrics: dict[str, jax.Array]
 
 
+def terminal_values(env: Env, config: PPOConfig) -> tuple[float, float]:
+    """The rewards added at the step that succeeds, and at the step that fails.
+
+    A success or a failure ends the episode and its reward stream, so with rewards that are
+    negative wherever the goal is not reached, falling at once beats walking to the goal; with
+    positive rewards, hovering just outside the success region beats reaching it. Valuing the
+    ending as an absorbing state that earns the skill's best per-step reward (success) or its worst
+    (failure) forever, `r / (1 - discounting)` with the env's `reward_range` from the checker's
+    interval bounds, makes a failure worth no more than any way of going on, and a success worth
+    no less; a sign that already favours the right ending adds nothing (max(0, best), min(0, worst)).
+    """
+    bounds = getattr(env, "reward_range", None)
+    if not config.terminal_values or bounds is None or config.discounting >= 1.0:
+        return 0.0, 0.0
+    horizon = 1.0 / (1.0 - config.discounting)
+    return max(bounds[1], 0.0) * horizon, min(bounds[0], 0.0) * horizon
+
+
 class Trainer:
     """PPO of one policy on one env (see the module docstring). Holds constants only."""
 
@@ -96,6 +115,7 @@ class Trainer:
                 "a minibatch holds whole env trajectories"
             )
         self.env, self.spec, self.config = env, spec, config
+        self.success_value, self.failure_value = terminal_values(env, config)
         self.networks = make_networks(spec)
         self.optimizer = optax.chain(optax.clip_by_global_norm(config.max_grad_norm), optax.adam(config.learning_rate))
         self.mesh = Mesh(np.asarray(local[:count]), (ENV_AXIS,))
@@ -199,10 +219,13 @@ class Trainer:
             ended = jax.vmap(env.step)(state, action)
             done = ended.done > 0
             following = jax.tree.map(lambda fresh, old: _where_env(done, fresh, old), pool, ended)
+            ending_value = (
+                self.success_value * (ended.metrics["success"] > 0) + self.failure_value * (ended.metrics["failure"] > 0)
+            )
             transition = brax_types.Transition(
                 observation=state.obs,
                 action=action,
-                reward=ended.reward,
+                reward=ended.reward + ending_value,
                 discount=1.0 - ended.done,
                 next_observation=following.obs,
                 extras={"state_extras": {"truncation": ended.info["truncation"]}, "policy_extras": policy_extras},

@@ -29,6 +29,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import jax
 import numpy as np
@@ -36,6 +37,7 @@ from pydantic import BaseModel, ConfigDict
 
 from genhrl_dsl.atomic import write_atomic
 from genhrl_dsl.check import ir
+from genhrl_dsl.compile.lookup import skill_scope
 from genhrl_dsl.env import SkillEnv, StateBank, TaskBuild, build_task
 from genhrl_dsl.train.checkpoint import (
     has_policy,
@@ -80,6 +82,10 @@ class TrainOptions(BaseModel):
     max_env_steps: int | None = None
     seed: int | None = None
     checkpoint_every_s: float = 60.0
+    contact_scope: Literal["all", "observed"] = "all"
+    """`observed`: each skill trains with the robot paired only with the objects it (or a skill
+    below it) observes or reads (`compile.lookup.skill_scope`), for speed; `genhrlc eval` always
+    uses every pair, so a policy that relied on passing through an object shows it there."""
 
 
 @dataclass(frozen=True)
@@ -94,14 +100,18 @@ class SkillOutcome:
 
 @dataclass
 class Workspace:
-    """The program, its compiled scene and the run folder; envs and frozen policies are cached."""
+    """The program, its compiled scene and the run folder; builds per contact scope, envs and
+    frozen policies are cached."""
 
     program: ir.Program
     task: TaskBuild
+    """Every contact pair: checked when the run opens; its tables size the banks."""
+    spec_dir: Path | None
     run_dir: Path
     options: TrainOptions
     report: Report
-    _envs: dict[str, SkillEnv] = field(default_factory=dict)
+    _tasks: dict[frozenset[str], TaskBuild] = field(default_factory=dict)
+    _envs: dict[tuple[str, str], SkillEnv] = field(default_factory=dict)
     _acts: dict[str, Act] = field(default_factory=dict)
 
     # ------------------------------------------------------------ folders
@@ -114,13 +124,25 @@ class Workspace:
 
     # ------------------------------------------------------------ envs and frozen skills
 
-    def skill_env(self, name: str) -> SkillEnv:
-        """The skill's env, reset to its `after` skill's bank when it has one."""
-        if name not in self._envs:
+    def task_of(self, name: str) -> TaskBuild:
+        """The build skill `name` trains on: every pair, or with `--contact-scope observed` its
+        scope's (shared by the skills of one scope)."""
+        if self.options.contact_scope == "all":
+            return self.task
+        scope = skill_scope(self.program, name)
+        if scope not in self._tasks:
+            self._tasks[scope] = build_task(self.program, spec_dir=self.spec_dir, skill=name)
+        return self._tasks[scope]
+
+    def skill_env(self, name: str, physics_of: str | None = None) -> SkillEnv:
+        """The skill's env, reset to its `after` skill's bank when it has one, on the physics of
+        its own contact scope or of `physics_of`'s (a parent whose option env runs it)."""
+        owner = physics_of or name
+        if (name, owner) not in self._envs:
             skill = self.program.skill(name)
             bank = self.bank_of(skill.init.after) if skill.init.kind == "after" else None
-            self._envs[name] = SkillEnv(self.task, name, bank=bank)
-        return self._envs[name]
+            self._envs[name, owner] = SkillEnv(self.task_of(owner), name, bank=bank)
+        return self._envs[name, owner]
 
     def bank_of(self, name: str) -> StateBank:
         path = self.skill_dir(name) / "bank.npz"
@@ -146,7 +168,7 @@ class Workspace:
         if flat or skill.is_primitive:
             return self.skill_env(name), "joints"
         members = [member for member in subtree(self.program, name) if member != name]
-        envs = {member: self.skill_env(member) for member in [*members, name]}
+        envs = {member: self.skill_env(member, physics_of=name) for member in [*members, name]}
         acts = {member: self.act(member) for member in members}
         return option_env(envs, acts, name), "options"
 
@@ -228,7 +250,9 @@ def open_workspace(source: Path, options: TrainOptions) -> Workspace:
     run_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(run_file, json.dumps(record | {"ir": json.loads(program.model_dump_json())}, indent=2) + "\n")
     task = build_task(program, spec_dir=spec_dir)
-    return Workspace(program=program, task=task, run_dir=run_dir, options=options, report=Report(run_dir / "report.json"))
+    return Workspace(
+        program=program, task=task, spec_dir=spec_dir, run_dir=run_dir, options=options, report=Report(run_dir / "report.json"),
+    )
 
 
 def plan(workspace: Workspace) -> list[str]:

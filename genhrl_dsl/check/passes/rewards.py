@@ -55,6 +55,20 @@ def run(program: ir.Program, context: ProgramContext) -> list[Diagnostic]:
     return diagnostics
 
 
+def with_reward_ranges(program: ir.Program, context: ProgramContext) -> ir.Program:
+    """`program` with each skill's `reward_range`: the sum of its terms' interval bounds."""
+    space = space_for(program, context.binding, context.tables)
+    if space is None:
+        return program
+    skills = []
+    for skill in program.skills:
+        bounds = [contribution_bounds(term, space.box(term_reads(term))) for term in skill.terms]
+        low, high = sum(b.lo for b in bounds), sum(b.hi for b in bounds)
+        reward_range = (low, high) if math.isfinite(low) and math.isfinite(high) else None
+        skills.append(skill.model_copy(update={"reward_range": reward_range}))
+    return program.model_copy(update={"skills": tuple(skills)})
+
+
 def _main_terms(skill: ir.Skill, decl: ast.SkillDecl | None) -> list[Diagnostic]:
     mains = [t for t in skill.terms if t.kind == "main"]
     if len(mains) > 1:
