@@ -147,8 +147,21 @@ def safe_sqrt(x: jax.Array) -> jax.Array:
     return jnp.where(positive, root, jnp.where(x == 0, 0.0, jnp.nan))
 
 
+UNROLLED_SUM = 4
+"""Vectors up to this length are summed element by element: XLA fuses those adds into the
+kernel that uses them, where a `reduce` over 2 or 3 elements is a kernel of its own (on an H100
+each extra kernel of a reward cost ~5 us at batch 16,384, ~10 % of the whole evaluation)."""
+
+
+def total(v: jax.Array) -> jax.Array:
+    """The sum of a vector's entries."""
+    if v.ndim == 1 and v.shape[0] <= UNROLLED_SUM:
+        return functools.reduce(jnp.add, [v[i] for i in range(v.shape[0])])
+    return jnp.sum(v)
+
+
 def safe_norm(v: jax.Array) -> jax.Array:
-    return safe_sqrt(jnp.sum(v * v))
+    return safe_sqrt(total(v * v))
 
 
 def tilt(up: jax.Array) -> jax.Array:
@@ -175,8 +188,8 @@ _BUILTINS: dict[str, Callable[..., jax.Array]] = {
     "norm_xy": lambda v: safe_norm(v[:2]),
     "dist": lambda a, b: safe_norm(a - b),
     "dist_xy": lambda a, b: safe_norm(a[:2] - b[:2]),
-    "sum_sq": lambda v: jnp.sum(v * v),
-    "dot": lambda a, b: jnp.sum(a * b),
+    "sum_sq": lambda v: total(v * v),
+    "dot": lambda a, b: total(a * b),
     "tilt": tilt,
     "indicator": lambda holds: jnp.where(holds, 1.0, 0.0),
 }
