@@ -73,8 +73,6 @@ class TaskBuild:
     program: ir.Program
     scene: CompiledScene
     manifest: Manifest
-    scope: frozenset[str] | None = None
-    """The objects the robot collides with; None: every object."""
 
 
 class SceneNotRealisable(Exception):
@@ -93,7 +91,7 @@ def build_task(program: ir.Program, *, spec_dir: Path | None = None, skill: str 
     build = build_model(program, spec_dir=spec_dir, contact_scope=scope)
     if build.scene is None:
         raise SceneNotRealisable(build.diagnostics)
-    return TaskBuild(program=program, scene=build.scene, manifest=make_manifest(program, build.scene.tables), scope=scope)
+    return TaskBuild(program=program, scene=build.scene, manifest=make_manifest(program, build.scene.tables))
 
 
 def make_env(program: ir.Program, skill: str, *, bank: StateBank | None = None, spec_dir: Path | None = None) -> SkillEnv:
