@@ -134,7 +134,8 @@ def plan_pairs(
     objects = tuple(obj for obj in objects if not obj.marker)
     for obj in objects:
         kind = SHAPE_TYPES[obj.shape]
-        for body, geoms in by_body.items() if robot_objects is None or obj.name in robot_objects else ():
+        meets_robot = robot_objects is None or obj.name in robot_objects
+        for body, geoms in by_body.items() if meets_robot else ():
             usable = [g for g in geoms if mjx_collides(g.type, kind)]
             if not usable:
                 diagnostics.append(codes.UNSUPPORTED_COLLISION.at(

@@ -82,7 +82,7 @@ def build_model(
     program: ir.Program, *, spec_dir: Path | None = None, contact_scope: frozenset[str] | None = None
 ) -> SceneBuild:
     """Compile `program`'s robot and scene into one MuJoCo model (see the module docstring); with
-    `contact_scope`, the robot is paired only with those objects (`contacts.skill_scope`)."""
+    `contact_scope`, the robot is paired only with those objects (`lookup.skill_scope`)."""
     import mujoco
 
     try:

@@ -149,8 +149,9 @@ def safe_sqrt(x: jax.Array) -> jax.Array:
 
 UNROLLED_SUM = 4
 """Vectors up to this length are summed element by element: XLA fuses those adds into the
-kernel that uses them, where a `reduce` over 2 or 3 elements is a kernel of its own (on an H100
-each extra kernel of a reward cost ~5 us at batch 16,384, ~10 % of the whole evaluation)."""
+kernel that uses them, where a `reduce` over 2 or 3 elements is a kernel of its own (the
+benchmarked rewards had 4-5 fusions against a hand-written version's 3, and ran 11-15 % slower
+on an H100 at batch 16,384)."""
 
 
 def total(v: jax.Array) -> jax.Array:

@@ -40,47 +40,42 @@ class PPOConfig(pydantic.BaseModel, frozen=True):
     rewards makes ending an episode early the better policy."""
 
 
+_PLAYGROUND = PPOConfig(
+    num_envs=8192,
+    unroll_length=20,
+    num_minibatches=32,
+    updates_per_batch=4,
+    learning_rate=3e-4,
+    entropy_cost=1e-2,
+    discounting=0.97,
+    gae_lambda=0.95,
+    clipping_epsilon=0.2,
+    max_grad_norm=1.0,
+    reward_scaling=1.0,
+    normalize_observations=True,
+    policy_hidden=(512, 256, 128),
+    value_hidden=(512, 256, 128),
+)
+
 _PRESETS: dict[str, PPOConfig] = {
-    "point_mass": PPOConfig(
-        num_envs=256,
-        unroll_length=20,
-        num_minibatches=8,
-        updates_per_batch=4,
-        learning_rate=1e-3,
-        entropy_cost=1e-2,
-        discounting=0.97,
-        gae_lambda=0.95,
-        clipping_epsilon=0.2,
-        max_grad_norm=1.0,
+    "unitree_g1": _PLAYGROUND,
+    "point_mass": _PLAYGROUND.model_copy(update={
+        "num_envs": 256,
+        "num_minibatches": 8,
+        "learning_rate": 1e-3,
         # Returns of 10x the rewards let the value gradients dominate the clipped global norm:
         # reach policies first learned and then drifted to saturated targets past their goal.
-        reward_scaling=1.0,
+        "reward_scaling": 1.0,
         # The point mass's observations are already O(1); normalising them made the effort
         # penalty collapse the action noise before the mass found its goal.
-        normalize_observations=False,
-        policy_hidden=(64, 64),
-        value_hidden=(64, 64),
+        "normalize_observations": False,
+        "policy_hidden": (64, 64),
+        "value_hidden": (64, 64),
         # A position target is averaged by the mass's dynamics, so the mean of a tanh-squashed
         # policy (its deterministic action) overshoots what its noisy samples reach; with a plain
         # Gaussian the mean is the action the samples centre on.
-        action_distribution="normal",
-    ),
-    "unitree_g1": PPOConfig(
-        num_envs=8192,
-        unroll_length=20,
-        num_minibatches=32,
-        updates_per_batch=4,
-        learning_rate=3e-4,
-        entropy_cost=1e-2,
-        discounting=0.97,
-        gae_lambda=0.95,
-        clipping_epsilon=0.2,
-        max_grad_norm=1.0,
-        reward_scaling=1.0,
-        normalize_observations=True,
-        policy_hidden=(512, 256, 128),
-        value_hidden=(512, 256, 128),
-    ),
+        "action_distribution": "normal",
+    }),
 }
 
 

@@ -263,10 +263,13 @@ class OptionEnv(Env):
 
     @property
     def reward_range(self) -> tuple[float, float] | None:
-        """Bounds of one option's reward: the parent's per-step bounds over its longest option."""
+        """Bounds of one option's reward: the parent's per-step bounds summed over 1 to the
+        longest child's `max_steps` control steps."""
         bounds = self.parent.reward_range
+        if bounds is None:
+            return None
         longest = int(self.max_steps.max())
-        return None if bounds is None else (min(bounds[0] * longest, 0.0), max(bounds[1] * longest, 0.0))
+        return min(bounds[0], bounds[0] * longest), max(bounds[1], bounds[1] * longest)
 
     def reset(self, rng: jax.Array) -> State:
         state = self.parent.reset(rng)

@@ -111,7 +111,7 @@ class Workspace:
     options: TrainOptions
     report: Report
     _tasks: dict[frozenset[str], TaskBuild] = field(default_factory=dict)
-    _envs: dict[tuple[str, str], SkillEnv] = field(default_factory=dict)
+    _envs: dict[tuple[str, frozenset[str] | None], SkillEnv] = field(default_factory=dict)
     _acts: dict[str, Act] = field(default_factory=dict)
 
     # ------------------------------------------------------------ folders
@@ -124,12 +124,16 @@ class Workspace:
 
     # ------------------------------------------------------------ envs and frozen skills
 
+    def _scope(self, name: str) -> frozenset[str] | None:
+        """The objects skill `name` trains against: None for every pair (the default)."""
+        return None if self.options.contact_scope == "all" else skill_scope(self.program, name)
+
     def task_of(self, name: str) -> TaskBuild:
         """The build skill `name` trains on: every pair, or with `--contact-scope observed` its
         scope's (shared by the skills of one scope)."""
-        if self.options.contact_scope == "all":
+        scope = self._scope(name)
+        if scope is None:
             return self.task
-        scope = skill_scope(self.program, name)
         if scope not in self._tasks:
             self._tasks[scope] = build_task(self.program, spec_dir=self.spec_dir, skill=name)
         return self._tasks[scope]
@@ -138,11 +142,12 @@ class Workspace:
         """The skill's env, reset to its `after` skill's bank when it has one, on the physics of
         its own contact scope or of `physics_of`'s (a parent whose option env runs it)."""
         owner = physics_of or name
-        if (name, owner) not in self._envs:
+        key = (name, self._scope(owner))
+        if key not in self._envs:
             skill = self.program.skill(name)
             bank = self.bank_of(skill.init.after) if skill.init.kind == "after" else None
-            self._envs[name, owner] = SkillEnv(self.task_of(owner), name, bank=bank)
-        return self._envs[name, owner]
+            self._envs[key] = SkillEnv(self.task_of(owner), name, bank=bank)
+        return self._envs[key]
 
     def bank_of(self, name: str) -> StateBank:
         path = self.skill_dir(name) / "bank.npz"
