@@ -7,6 +7,9 @@
     the same terms, evaluated on the same batch of states. The hand-written versions are checked
     to give the same values before they are timed.
 
+(c) Where the physics time goes: raw physics of the robot's own MJCF (its floor and its own
+    contact pairs, no objects) beside the sweep skill's contact scope and the whole scene.
+
 With `--contact-scope skill`, (a) builds each skill's env on its contact scope (the robot paired
 only with the objects the skill observes or reads, as `genhrlc train` does) instead of the whole
 scene's pairs.
@@ -98,6 +101,53 @@ def sweep(build, batches: list[int], steps: int, repeats: int, skills: tuple[str
             env_sps, raw_sps = batch * steps / env_time, batch * steps / raw_time
             rows.append((name, batch, env_sps, raw_sps, raw_sps / env_sps))
             print(f"(a) {name:<22} batch {batch:>6}: env {env_sps:>12,.0f} steps/s  raw {raw_sps:>12,.0f} steps/s  overhead {raw_sps / env_sps:.3f}", flush=True)
+    return rows
+
+
+def physics_floor(build, batches: list[int], steps: int, repeats: int) -> list[tuple]:
+    """Raw physics steps/s of the robot alone, the sweep skill's scope and the whole scene."""
+    import mujoco
+
+    from genhrl_dsl.compile.scene import robot_mjcf
+
+    spec = mujoco.MjSpec.from_file(str(robot_mjcf(build.program.robot, SPEC.parent)))
+    spec.discard_visual()
+    robot_alone = spec.compile()
+    scoped = SkillEnv(build_task(build.program, spec_dir=SPEC.parent, skill=SWEEP_SKILL), SWEEP_SKILL)
+    whole = SkillEnv(build, SWEEP_SKILL)
+    models = [
+        ("robot alone", mjx.put_model(robot_alone), robot_alone.npair, whole),
+        (f"{SWEEP_SKILL} scope", scoped.model, scoped.build.scene.model.npair, scoped),
+        ("whole scene", whole.model, whole.build.scene.model.npair, whole),
+    ]
+    rows = []
+    for label, model, npair, env in models:
+        rows_of_constraints = mjx.make_data(model)._impl.efc_J.shape[0]
+        for batch in batches:
+            datas = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
+            if model is not env.model:
+                # The robot's joints come first in the scene's qpos/qvel; the objects follow.
+                start = mjx.make_data(model)
+                datas = jax.vmap(lambda q, v: start.replace(qpos=q, qvel=v))(
+                    datas.qpos[:, : robot_alone.nq], datas.qvel[:, : robot_alone.nv])
+            targets = jnp.broadcast_to(env.default_ctrl, (batch, env.action_size))
+            substeps = env.substeps
+
+            def run(datas, targets, model=model, substeps=substeps):
+                def physics(data, target):
+                    data = data.replace(ctrl=target)
+                    return jax.lax.fori_loop(0, substeps, lambda _, d: mjx.step(model, d), data)
+
+                def body(carry, _):
+                    return jax.vmap(physics)(carry, targets), None
+
+                return jax.lax.scan(body, datas, None, length=steps)[0].qpos
+
+            rollout = jax.jit(run)
+            jax.block_until_ready(rollout(datas, targets))
+            sps = batch * steps / median_seconds(lambda: rollout(datas, targets), repeats)
+            rows.append((label, npair, rows_of_constraints, batch, sps))
+            print(f"(c) {label:<24} {npair:>4} pairs {rows_of_constraints:>5} constraint rows  batch {batch:>6}: raw {sps:>12,.0f} steps/s", flush=True)
     return rows
 
 
@@ -203,7 +253,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=50, help="control steps per timed rollout")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--skills", nargs="+", default=list(SKILLS))
-    parser.add_argument("--part", choices=("a", "b", "both"), default="both")
+    parser.add_argument("--part", choices=("a", "b", "c", "both"), default="both")
     parser.add_argument("--contact-scope", choices=("full", "skill"), default="full", help="(a): every pair, or the skill's scope")
     arguments = parser.parse_args()
     result = check_path(SPEC)
@@ -215,6 +265,8 @@ def main() -> None:
         terms_benchmark(build, arguments.batches[-1], arguments.repeats * 10)
     if arguments.part in ("a", "both"):
         sweep(build, arguments.batches, arguments.steps, arguments.repeats, tuple(arguments.skills), arguments.contact_scope == "skill")
+    if arguments.part == "c":
+        physics_floor(build, arguments.batches, arguments.steps, arguments.repeats)
 
 
 if __name__ == "__main__":

@@ -40,7 +40,11 @@ def add_train_parsers(subparsers) -> None:
     train.add_argument("-o", "--output", required=True, metavar="RUN", help="run folder (created; reopened to resume)")
     train.add_argument("--skill", metavar="NAME", help="train this skill only (its children and start bank must exist)")
     train.add_argument("--flat", action="store_true", help="train the flat PPO baseline on the root skill (or --skill) for the env steps the hierarchy used")
-    train.add_argument("--devices", type=_positive, metavar="N", help="local devices to split the env batch over (default: all)")
+    train.add_argument("--devices", type=_positive, metavar="N", help="local devices to split the env batch (or the seeds) over (default: all)")
+    train.add_argument(
+        "--seeds", type=_positive, default=1, metavar="K",
+        help="train K runs side by side in RUN/seed-0 ... RUN/seed-<K-1>, run k with seed + k, spread over the devices (default: 1)",
+    )
     train.add_argument("--envs", type=_positive, metavar="N", help="parallel envs (default: the spec's `train { envs }`)")
     train.add_argument("--steps", type=_positive, metavar="N", help="env-step budget per skill (default: the spec's budget)")
     train.add_argument("--seed", type=int, metavar="N", help="seed (default: the spec's)")
@@ -59,7 +63,10 @@ def add_train_parsers(subparsers) -> None:
         "obstacle, mean and std over seeds) and write RUN/eval.json, RUN/curves.png, RUN/replay.npz and RUN/replay.html.",
     )
     evaluate.add_argument("run", metavar="RUN", help="run folder written by `genhrlc train`")
-    evaluate.add_argument("--seeds", type=_positive, default=5, metavar="N", help="evaluation seeds (default: 5)")
+    evaluate.add_argument(
+        "--seeds", type=_positive, metavar="N",
+        help="evaluation seeds of a run of one seed (default: 5); a run of `train --seeds K` is evaluated over its K training seeds",
+    )
     evaluate.add_argument("--episodes", type=_positive, default=64, metavar="N", help="episodes per seed (default: 64)")
     evaluate.set_defaults(handler=eval_command)
 
@@ -67,6 +74,7 @@ def add_train_parsers(subparsers) -> None:
 def train_command(arguments: argparse.Namespace) -> int:
     from genhrl_dsl.env import SceneNotRealisable
     from genhrl_dsl.train.run import TrainError, TrainOptions, train_run
+    from genhrl_dsl.train.seeds import seed_folders, train_seeds
 
     options = TrainOptions(
         run_dir=Path(arguments.output), skill=arguments.skill, flat=arguments.flat, devices=arguments.devices,
@@ -74,15 +82,21 @@ def train_command(arguments: argparse.Namespace) -> int:
         checkpoint_every_s=arguments.checkpoint_every, contact_scope=arguments.contact_scope,
     )
 
-    def finished(outcome) -> None:
+    def finished(outcome, prefix: str = "") -> None:
         print(
-            f"{outcome.name}: {outcome.status}, {outcome.env_steps:,} env steps in {outcome.wall_s:.1f} s, "
+            f"{prefix}{outcome.name}: {outcome.status}, {outcome.env_steps:,} env steps in {outcome.wall_s:.1f} s, "
             f"{outcome.successes:,} successes, success rate {outcome.final_success_rate:.1%}",
             file=sys.stderr,
         )
 
+    source, seeds = Path(arguments.source), arguments.seeds
+    reports = [options.run_dir] if seeds == 1 else seed_folders(options.run_dir, seeds)
     try:
-        outcomes = train_run(Path(arguments.source), options, on_skill=finished)
+        if seeds == 1:
+            outcomes = train_run(source, options, on_skill=finished)
+        else:
+            by_seed = train_seeds(source, options, seeds, on_skill=lambda k, outcome: finished(outcome, f"{reports[k].name} "))
+            outcomes = [outcome for runs in by_seed.values() for outcome in runs]
     except TrainError as error:
         print(f"genhrlc: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -96,25 +110,33 @@ def train_command(arguments: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED
     if not outcomes:
         print(f"genhrlc: nothing to train: every skill asked for already has a final policy in {options.run_dir}", file=sys.stderr)
-    print(f"wrote {options.run_dir / 'report.json'}", file=sys.stderr)
+    print("wrote " + ", ".join(str(folder / "report.json") for folder in reports), file=sys.stderr)
     return EXIT_OK
 
 
 def eval_command(arguments: argparse.Namespace) -> int:
-    from genhrl_dsl.eval.evaluate import EvalError, evaluate_run
+    from genhrl_dsl.eval.evaluate import EvalError, evaluate_run, evaluate_seeds
+    from genhrl_dsl.train.seeds import trained_seed_folders
 
     run_dir = Path(arguments.run)
+    several = bool(trained_seed_folders(run_dir))
+    if several and arguments.seeds is not None:
+        print(f"genhrlc: {run_dir} holds a run of several training seeds, which are the table's seeds; drop --seeds", file=sys.stderr)
+        return EXIT_USAGE
     try:
-        result = evaluate_run(run_dir, seeds=arguments.seeds, episodes=arguments.episodes)
+        if several:
+            result = evaluate_seeds(run_dir, episodes=arguments.episodes)
+        else:
+            result = evaluate_run(run_dir, seeds=arguments.seeds or 5, episodes=arguments.episodes)
     except EvalError as error:
         print(f"genhrlc: {error}", file=sys.stderr)
         return EXIT_USAGE
     print(result.table)
-    written = [result.eval_json, result.curves, result.replay]
+    written = [*result.seed_files, result.eval_json, result.curves, result.replay]
     page = _replay_page(run_dir, result)
     if page is not None:
         written.append(page)
-    print("wrote " + ", ".join(str(path) for path in written if path is not None), file=sys.stderr)
+    print("wrote " + ", ".join(str(path) for path in dict.fromkeys(written) if path is not None), file=sys.stderr)
     return EXIT_OK
 
 

@@ -9,11 +9,13 @@ Three methods, each when the run has what it needs:
 - flat PPO: the `--flat` baseline's joint-target policy on the root skill's env.
 
 Completion is measured on the obstacles, the root's children, by their own success predicates
-(`genhrl_dsl.eval.composition`). "Seeds" are evaluation seeds: `seeds` independent blocks of
-`episodes` episodes each, all of one trained run; train several runs with `--seed` to compare
-training seeds. Writes RUN/eval.json, RUN/curves.png (success rate versus env steps of every
-trained skill) and RUN/replay.npz (an episode of the first method, a `genhrlc view --replay`
-rollout).
+(`genhrl_dsl.eval.composition`). For a run of one seed, "seeds" are evaluation seeds: `seeds`
+independent blocks of `episodes` episodes each. For a folder of `genhrlc train --seeds K`
+(`evaluate_seeds`) they are the K training seeds, as in the paper's Table 1: each seed's run is
+evaluated on one block of `episodes` episodes. Writes RUN/eval.json, RUN/curves.png (success rate
+versus env steps of every trained skill) and RUN/replay.npz (an episode of the first method, a
+`genhrlc view --replay` rollout); for K seeds, each seed folder gets its own and RUN/eval.json
+holds the table over the seeds.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from genhrl_dsl.train.networks import policy_fn
 from genhrl_dsl.train.checkpoint import has_policy
 from genhrl_dsl.train.progress import History, Report
 from genhrl_dsl.train.run import RUN_FILE, load_frozen_policy, subtree
+from genhrl_dsl.train.seeds import trained_seed_folders
 
 
 class EvalError(Exception):
@@ -52,6 +55,8 @@ class EvalResult:
     eval_json: Path
     curves: Path | None
     replay: Path | None
+    seed_files: tuple[Path, ...] = ()
+    """What the evaluation of each training seed's folder wrote, for a run of several seeds."""
 
 
 def read_run(run_dir: Path) -> tuple[ir.Program, Path | None]:
@@ -116,6 +121,32 @@ def evaluate_run(run_dir: Path, *, seeds: int = 5, episodes: int = 64) -> EvalRe
     return EvalResult(
         program=program, spec_dir=spec_dir, task=task, obstacles=obstacles, completion=completion,
         table=format_table1(list(obstacles), completion), eval_json=eval_json, curves=curves, replay=replay,
+    )
+
+
+def evaluate_seeds(run_dir: Path, *, episodes: int = 64) -> EvalResult:
+    """Table 1 over the training seeds of a `genhrlc train --seeds K` folder (module docstring);
+    a method enters the table when every seed has it. Its env steps are the seeds' mean."""
+    run_dir = Path(run_dir)
+    folders = trained_seed_folders(run_dir)
+    if not folders:
+        raise EvalError(f"{run_dir} holds no run of several seeds (no seed-0/{RUN_FILE})")
+    results = [evaluate_run(folder, seeds=1, episodes=episodes) for folder in folders]
+    first = results[0]
+    methods = [method for method in first.completion if all(method in result.completion for result in results)]
+    completion = {method: np.concatenate([result.completion[method] for result in results]) for method in methods}
+    documents = [json.loads(result.eval_json.read_text(encoding="utf-8"))["methods"] for result in results]
+    env_steps = {}
+    for method in methods:
+        steps = [document[method]["env_steps"] for document in documents]
+        if None not in steps:
+            env_steps[method] = round(float(np.mean(steps)))
+    eval_json = run_dir / "eval.json"
+    write_eval_json(eval_json, list(first.obstacles), completion, episodes_per_seed=episodes, seeds=list(range(len(folders))), env_steps=env_steps)
+    return EvalResult(
+        program=first.program, spec_dir=first.spec_dir, task=first.task, obstacles=first.obstacles, completion=completion,
+        table=format_table1(list(first.obstacles), completion), eval_json=eval_json, curves=first.curves, replay=first.replay,
+        seed_files=tuple(path for result in results for path in (result.eval_json, result.curves, result.replay) if path is not None),
     )
 
 

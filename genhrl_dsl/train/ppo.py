@@ -19,7 +19,8 @@ One `Trainer.update(carry, bank)`:
 Randomness and devices: every draw of an env (its resets, its actions) comes from that env's
 own key (`Carry.keys`), derived from the seed and the env's index, and the policy is vmapped
 over envs, so env i's trajectory does not depend on the batch size or the device count. The
-env batch is sharded along a 1-D mesh `("envs",)` of the first N local devices and the unroll
+env batch is sharded along a 1-D mesh `("envs",)` of N local devices (from `first_device`: the
+seeds of `genhrlc train --seeds` train side by side on their own devices) and the unroll
 runs inside `jax.shard_map` (purely local, no communication); parameters, optimiser state and
 statistics are replicated, and the statistics, minibatches and losses are computed on the
 global batch under `jit` (XLA inserts the all-reduces). N devices therefore give the result of
@@ -102,11 +103,15 @@ def terminal_values(env: Env, config: PPOConfig) -> tuple[float, float]:
 class Trainer:
     """PPO of one policy on one env (see the module docstring). Holds constants only."""
 
-    def __init__(self, env: Env, spec: PolicySpec, config: PPOConfig, *, devices: int | None = None) -> None:
+    def __init__(
+        self, env: Env, spec: PolicySpec, config: PPOConfig, *, devices: int | None = None, first_device: int = 0,
+    ) -> None:
         local = jax.local_devices()
-        count = len(local) if devices is None else devices
-        if not 1 <= count <= len(local):
-            raise ValueError(f"cannot train on {count} devices: {len(local)} local device(s) available")
+        count = len(local) - first_device if devices is None else devices
+        if not (1 <= count and 0 <= first_device and first_device + count <= len(local)):
+            raise ValueError(
+                f"cannot train on {count} devices from local device {first_device}: {len(local)} local device(s) available"
+            )
         if config.num_envs % count:
             raise ValueError(f"num_envs ({config.num_envs}) must be divisible by the number of devices ({count})")
         if config.num_envs % config.num_minibatches:
@@ -118,7 +123,7 @@ class Trainer:
         self.success_value, self.failure_value = terminal_values(env, config)
         self.networks = make_networks(spec)
         self.optimizer = optax.chain(optax.clip_by_global_norm(config.max_grad_norm), optax.adam(config.learning_rate))
-        self.mesh = Mesh(np.asarray(local[:count]), (ENV_AXIS,))
+        self.mesh = Mesh(np.asarray(local[first_device : first_device + count]), (ENV_AXIS,))
         self._replicated = NamedSharding(self.mesh, PartitionSpec())
         self._by_env = NamedSharding(self.mesh, PartitionSpec(ENV_AXIS))
         self._carry_sharding = Carry(train=self._replicated, envs=self._by_env, keys=self._by_env)

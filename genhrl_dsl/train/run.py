@@ -29,11 +29,13 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from threading import Event
 from typing import Literal
 
 import jax
 import numpy as np
 from pydantic import BaseModel, ConfigDict
+from rich.console import Console
 
 from genhrl_dsl.atomic import write_atomic
 from genhrl_dsl.check import ir
@@ -55,6 +57,8 @@ from genhrl_dsl.train.ppo import Trainer
 from genhrl_dsl.train.progress import History, Progress, Report, TensorBoard, device_name
 
 RUN_FILE = "run.json"
+SEED_FOLDER = "seed-{}"
+"""The run folder of the k-th seed inside the folder of a `--seeds` run (`train.seeds`)."""
 COUNTERS = ("env_steps", "successes", "success_rate")
 """Update metrics the history keeps as totals (and the success rate over `RATE_WINDOW` updates);
 the update's own values are `update/...`."""
@@ -78,9 +82,13 @@ class TrainOptions(BaseModel):
     skill: str | None = None
     flat: bool = False
     devices: int | None = None
+    first_device: int = 0
+    """The first local device of this run's `devices` (the seeds of `train_seeds` use their own)."""
     num_envs: int | None = None
     max_env_steps: int | None = None
     seed: int | None = None
+    seed_offset: int = 0
+    """Added to each skill's seed: the k-th run of `train_seeds` trains with seed + k."""
     checkpoint_every_s: float = 60.0
     contact_scope: Literal["all", "observed"] = "all"
     """`observed`: each skill trains with the robot paired only with the objects it (or a skill
@@ -110,6 +118,12 @@ class Workspace:
     run_dir: Path
     options: TrainOptions
     report: Report
+    stop: Event | None = None
+    """Set from another thread to interrupt the run as Ctrl-C does (checkpoint, then stop)."""
+    console: Console | None = None
+    """Where progress goes; None: stderr, with a live bar on a terminal."""
+    label: str = ""
+    """What this run's progress lines start with (a seed's folder name, say)."""
     _tasks: dict[frozenset[str], TaskBuild] = field(default_factory=dict)
     _envs: dict[tuple[str, frozenset[str] | None], SkillEnv] = field(default_factory=dict)
     _acts: dict[str, Act] = field(default_factory=dict)
@@ -235,12 +249,15 @@ def program_digest(program: ir.Program) -> str:
     return hashlib.sha256(program.model_dump_json().encode("utf-8")).hexdigest()
 
 
-def open_workspace(source: Path, options: TrainOptions) -> Workspace:
-    """Load the program, compile its scene and claim (or reopen) the run folder."""
+def open_workspace(source: Path, options: TrainOptions, **settings) -> Workspace:
+    """Load the program, compile its scene and claim (or reopen) the run folder; `settings` are
+    the Workspace's `stop`, `console` and `label`."""
     program, spec_dir = load_program(source)
     run_dir = Path(options.run_dir)
     if run_dir.exists() and not run_dir.is_dir():
         raise TrainError(f"{run_dir} exists and is not a folder")
+    if (run_dir / SEED_FOLDER.format(0) / RUN_FILE).is_file():
+        raise TrainError(f"{run_dir} holds a run of several seeds; pass the same --seeds to continue it, or train into a new folder")
     record = {"source": str(Path(source).resolve()), "program_sha256": program_digest(program)}
     run_file = run_dir / RUN_FILE
     if run_file.is_file():
@@ -256,7 +273,8 @@ def open_workspace(source: Path, options: TrainOptions) -> Workspace:
     write_atomic(run_file, json.dumps(record | {"ir": json.loads(program.model_dump_json())}, indent=2) + "\n")
     task = build_task(program, spec_dir=spec_dir)
     return Workspace(
-        program=program, task=task, spec_dir=spec_dir, run_dir=run_dir, options=options, report=Report(run_dir / "report.json"),
+        program=program, task=task, spec_dir=spec_dir, run_dir=run_dir, options=options,
+        report=Report(run_dir / "report.json"), **settings,
     )
 
 
@@ -281,9 +299,18 @@ def plan(workspace: Workspace) -> list[str]:
     return [name for name in program.training_order if not workspace.is_trained(name)]
 
 
-def train_run(source: Path, options: TrainOptions, *, on_skill: Callable[[SkillOutcome], None] | None = None) -> list[SkillOutcome]:
-    """Train what `options` asks for; see the module docstring. Raises `TrainError`."""
-    workspace = open_workspace(source, options)
+def train_run(
+    source: Path,
+    options: TrainOptions,
+    *,
+    on_skill: Callable[[SkillOutcome], None] | None = None,
+    stop: Event | None = None,
+    console: Console | None = None,
+    label: str = "",
+) -> list[SkillOutcome]:
+    """Train what `options` asks for; see the module docstring. Raises `TrainError`, and
+    KeyboardInterrupt after checkpointing when interrupted (Ctrl-C, or `stop` set)."""
+    workspace = open_workspace(source, options, stop=stop, console=console, label=label)
     outcomes = []
     for name in plan(workspace):
         if workspace.is_trained(name, flat=options.flat):
@@ -312,10 +339,10 @@ def train_skill(workspace: Workspace, name: str, *, flat: bool) -> SkillOutcome:
         action_distribution=config.action_distribution,
     )
     try:
-        trainer = Trainer(env, spec, config, devices=workspace.options.devices)
+        trainer = Trainer(env, spec, config, devices=workspace.options.devices, first_device=workspace.options.first_device)
     except ValueError as error:
         raise TrainError(f"skill `{name}`: {error}") from None
-    seed = workspace.options.seed if workspace.options.seed is not None else skill.train.seed
+    seed = (workspace.options.seed if workspace.options.seed is not None else skill.train.seed) + workspace.options.seed_offset
     target = None if flat else skill.train.target_successes  # the baseline spends the same env steps
     budget = workspace.step_budget(name, flat=flat)
     tables = workspace.task.scene.tables
@@ -331,7 +358,7 @@ def train_skill(workspace: Workspace, name: str, *, flat: bool) -> SkillOutcome:
         carry = trainer.init(seed, resume=restored["train"])
     history = History(directory / "history.jsonl", resume_from=counters["env_steps"] if step is not None else None)
     board = TensorBoard(workspace.run_dir / "tb" / (f"flat-{name}" if flat else name))
-    label = f"flat {name}" if flat else name
+    label = workspace.label + (f"flat {name}" if flat else name)
 
     def checkpoint() -> None:
         save_checkpoint(checkpoints, counters["env_steps"], {"train": carry.train, "counters": _counter_arrays(counters)}, bank)
@@ -341,8 +368,13 @@ def train_skill(workspace: Workspace, name: str, *, flat: bool) -> SkillOutcome:
     started, last_checkpoint = time.monotonic(), time.monotonic()
     wall_before = counters["wall_s"]
     try:
-        with Progress(label, budget=budget, target_successes=target, env_steps=counters["env_steps"], successes=counters["successes"]) as progress:
+        with Progress(
+            label, budget=budget, target_successes=target, env_steps=counters["env_steps"], successes=counters["successes"],
+            console=workspace.console,
+        ) as progress:
             while counters["env_steps"] < budget and (target is None or counters["successes"] < target):
+                if workspace.stop is not None and workspace.stop.is_set():
+                    raise KeyboardInterrupt
                 carry, bank, metrics = trainer.update(carry, bank)
                 metrics = {key: float(value) for key, value in jax.device_get(metrics).items()}
                 counters["env_steps"] += int(metrics["env_steps"])
@@ -363,17 +395,17 @@ def train_skill(workspace: Workspace, name: str, *, flat: bool) -> SkillOutcome:
                 status = "done"
     except KeyboardInterrupt:
         checkpoint()
-        _record(workspace, name, flat, counters, "interrupted")
+        _record(workspace, name, flat, counters, "interrupted", trainer.devices)
         board.close()
         raise
     board.close()
     save_policy(directory, spec.model_dump_json(indent=2), trainer.policy_params(carry))
     bank.save(directory / "bank.npz")
-    _record(workspace, name, flat, counters, status)
+    _record(workspace, name, flat, counters, status, trainer.devices)
     return SkillOutcome(name, status, counters["env_steps"], counters["successes"], counters["wall_s"], counters["success_rate"])
 
 
-def _record(workspace: Workspace, name: str, flat: bool, counters: dict, status: str) -> None:
+def _record(workspace: Workspace, name: str, flat: bool, counters: dict, status: str, devices: int) -> None:
     wall = max(counters["wall_s"], 1e-9)
     entry = {
         "env_steps": counters["env_steps"],
@@ -382,7 +414,7 @@ def _record(workspace: Workspace, name: str, flat: bool, counters: dict, status:
         "final_success_rate": counters["success_rate"],
         "steps_per_s": round(counters["env_steps"] / wall, 1),
         "status": status,
-        "card": device_name(),
+        "card": device_name(devices),
     }
     workspace.report.update("flat" if flat else "skills", name, entry)
 
