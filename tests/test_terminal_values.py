@@ -11,16 +11,19 @@ policy. Both runs use the point-mass preset and the same seed.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from genhrl_dsl.check import check_path
+from genhrl_dsl.cli import main
 from genhrl_dsl.env import SkillEnv, StateBank, build_task
 from genhrl_dsl.train.config import preset
 from genhrl_dsl.train.networks import policy_fn
 from genhrl_dsl.train.ppo import Trainer, terminal_values
+from genhrl_dsl.train.run import TrainOptions, train_run
 from test_ppo import evaluate, joint_spec
 
 LEDGE = """\
@@ -86,3 +89,17 @@ def test_plain_ppo_jumps_and_terminal_values_walk(ledge_env):
     assert plain_failed >= 0.5, "the ledge no longer tempts plain PPO: the test shows nothing"
     assert success >= 0.9 and failed <= 0.05
     assert np.isfinite([success, failed]).all()
+
+
+def test_a_skill_without_reward_bounds_is_told_it_trains_without_terminal_values(tmp_path, capsys):
+    spec = tmp_path / "ledge.genhrl"
+    spec.write_text(LEDGE, encoding="utf-8")
+    assert main(["compile", str(spec), "-o", str(tmp_path / "build")]) == 0
+    ir_file = tmp_path / "build" / "ir.json"
+    document = json.loads(ir_file.read_text())
+    for skill in document["skills"]:
+        del skill["reward_range"]  # as an ir.json written before the checker bounded rewards
+    ir_file.write_text(json.dumps(document))
+    capsys.readouterr()
+    train_run(tmp_path / "build", TrainOptions(run_dir=tmp_path / "run", num_envs=8, max_env_steps=1))
+    assert "skill `reach_goal` trains without terminal values" in capsys.readouterr().err

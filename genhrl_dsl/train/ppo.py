@@ -139,17 +139,7 @@ class Trainer:
     def init(self, seed: int, resume: TrainState | None = None) -> Carry:
         """A fresh start from `seed`, or `resume`'s training state with envs freshly reset."""
         root = jax.random.PRNGKey(seed)
-        if resume is None:
-            params = init_params(self.spec, jax.random.fold_in(root, _NETWORK_STREAM))
-            networks = ppo_losses.PPONetworkParams(policy=params.policy, value=params.value)
-            train = TrainState(
-                params=networks,
-                opt_state=self.optimizer.init(networks),
-                normalizer=params.normalizer,
-                updates=jnp.zeros((), jnp.int32),
-            )
-        else:
-            train = resume
+        train = self._fresh_train(root) if resume is None else resume
         stream = jax.random.fold_in(jax.random.fold_in(root, _ENV_STREAM), int(train.updates))
         env_keys = jax.vmap(lambda index: jax.random.split(jax.random.fold_in(stream, index)))(
             jnp.arange(self.config.num_envs, dtype=jnp.uint32)
@@ -157,6 +147,12 @@ class Trainer:
         keys = jax.device_put(env_keys[:, 0], self._by_env)
         envs = self._reset(jax.device_put(env_keys[:, 1], self._by_env))
         return Carry(train=jax.device_put(train, self._replicated), envs=envs, keys=keys)
+
+    def abstract_train_state(self) -> TrainState:
+        """Shapes, dtypes and placement of a training state, computing nothing: what a
+        checkpoint is restored into before `init(seed, resume=...)`."""
+        shapes = jax.eval_shape(self._fresh_train, jax.random.PRNGKey(0))
+        return jax.tree.map(lambda leaf: jax.ShapeDtypeStruct(leaf.shape, leaf.dtype, sharding=self._replicated), shapes)
 
     def update(self, carry: Carry, bank: StateBank) -> tuple[Carry, StateBank, dict[str, jax.Array]]:
         """One PPO iteration (jitted); `bank` gains the states where episodes succeeded."""
@@ -168,6 +164,14 @@ class Trainer:
         return PolicyParams(normalizer=train.normalizer, policy=train.params.policy, value=train.params.value)
 
     # ------------------------------------------------------------ the jitted iteration
+
+    def _fresh_train(self, root: jax.Array) -> TrainState:
+        params = init_params(self.spec, jax.random.fold_in(root, _NETWORK_STREAM))
+        networks = ppo_losses.PPONetworkParams(policy=params.policy, value=params.value)
+        return TrainState(
+            params=networks, opt_state=self.optimizer.init(networks), normalizer=params.normalizer,
+            updates=jnp.zeros((), jnp.int32),
+        )
 
     def _update_step(self, carry: Carry, bank: StateBank) -> tuple[Carry, StateBank, dict[str, jax.Array]]:
         config, train = self.config, carry.train

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 import time
 from collections import deque
 from collections.abc import Callable
@@ -342,6 +343,13 @@ def train_skill(workspace: Workspace, name: str, *, flat: bool) -> SkillOutcome:
         trainer = Trainer(env, spec, config, devices=workspace.options.devices, first_device=workspace.options.first_device)
     except ValueError as error:
         raise TrainError(f"skill `{name}`: {error}") from None
+    if config.terminal_values and getattr(env, "reward_range", None) is None:
+        stream = (workspace.console or Console(stderr=True)).file or sys.stderr
+        stream.write(
+            f"genhrlc: note: skill `{name}` trains without terminal values: the checker found no finite bounds for "
+            "its rewards (a term without `clip` over an unbounded input, or an ir.json from before bounds); "
+            "clip its terms and compile again to value its successes and failures\n"
+        )
     seed = (workspace.options.seed if workspace.options.seed is not None else skill.train.seed) + workspace.options.seed_offset
     target = None if flat else skill.train.target_successes  # the baseline spends the same env steps
     budget = workspace.step_budget(name, flat=flat)
@@ -349,13 +357,13 @@ def train_skill(workspace: Workspace, name: str, *, flat: bool) -> SkillOutcome:
     bank = StateBank.empty(_bank_capacity(target, config.num_envs), tables.nq, tables.nv)
     counters = {"env_steps": 0, "successes": 0, "wall_s": 0.0, "success_rate": 0.0}
     checkpoints = directory / "checkpoints"
-    carry = trainer.init(seed)
     step = latest_checkpoint(checkpoints)
+    resume = None
     if step is not None:
-        like = {"train": carry.train, "counters": _counter_arrays(counters)}
+        like = {"train": trainer.abstract_train_state(), "counters": _counter_arrays(counters)}
         restored, bank = restore_checkpoint(checkpoints, step, like)
-        counters = _counters_of(restored["counters"])
-        carry = trainer.init(seed, resume=restored["train"])
+        counters, resume = _counters_of(restored["counters"]), restored["train"]
+    carry = trainer.init(seed, resume=resume)
     history = History(directory / "history.jsonl", resume_from=counters["env_steps"] if step is not None else None)
     board = TensorBoard(workspace.run_dir / "tb" / (f"flat-{name}" if flat else name))
     label = workspace.label + (f"flat {name}" if flat else name)
