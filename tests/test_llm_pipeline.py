@@ -223,3 +223,46 @@ def test_vllm_structured_outputs_carry_the_grammar(keys, tmp_path):
     with ScriptedServer([Answer(PLAN), Answer(BLOCK)]) as server:
         assert run("openai", server, tmp_path / "walk.genhrl", "--grammar", "vllm") == 0
     assert "skill_decl" in server.requests[1].body["structured_outputs"]["grammar"]
+
+
+PM_PLAN = """genhrl 0.1;
+
+robot pm : point_mass { ctrl_dt 0.02 s; }
+
+scene yard {
+  object goal : sphere { radius 0.05 m; pos [1.0, 0.5, 0.05] m; marker; }
+}
+
+skill reach_goal level 0 {
+  observe [goal];
+}
+
+train { envs 256; budget 1_000_000 steps or 500 successes; seed 0; }
+"""
+PM_BLOCK = """skill reach_goal level 0 {
+  observe [goal];
+  reward {
+    main approach = -dist_xy(pm, goal) scale 1 m clip [-3, 0];
+  }
+  success dist_xy(pm, goal) < 0.1 m for 0.5 s;
+  timeout 5 s;
+}
+"""
+
+
+def test_the_point_mass_gets_its_own_tables_name_and_example(keys, tmp_path):
+    output = tmp_path / "reach.genhrl"
+    with ScriptedServer([Answer(fenced(PM_PLAN)), Answer(fenced(PM_BLOCK))]) as server:
+        assert run("openai", server, output, "--robot", "point_mass") == 0
+    system = [m["content"] for m in server.requests[0].body["messages"] if m["role"] in ("system", "developer")][0]
+    robot = system.split("# The robot `point_mass`", 1)[1].split("# Diagnostics", 1)[0]
+    assert "Root body `mass`" in robot and "pelvis" not in robot
+    assert "03_two_level_reach.genhrl" in system
+    assert "robot pm : point_mass" in user_messages("openai", server.requests[0])[0]
+    assert "main approach" in output.read_text()
+
+
+def test_an_unknown_robot_is_a_usage_error(keys, tmp_path, capsys):
+    assert main(["generate", "reach", "--provider", "openai", "--robot", "spot", "-o", str(tmp_path / "x.genhrl")]) == 2
+    assert "invalid choice: 'spot'" in capsys.readouterr().err
+    assert not (tmp_path / "x.genhrl").exists()

@@ -26,6 +26,8 @@ def add_generate_parser(subparsers) -> None:
     command.add_argument("--provider", required=True, choices=("gemini", "anthropic", "openai"),
                          help="the SDK to talk through; `openai` with --base-url covers vLLM, llama.cpp and Ollama")
     command.add_argument("--model", help="model name (default: the provider's current flagship)")
+    command.add_argument("--robot", choices=_robot_ids(), default="unitree_g1",
+                         help="the built-in robot the spec is for (default: unitree_g1; point_mass trains in minutes on a CPU)")
     command.add_argument("--base-url", metavar="URL", help="an API endpoint other than the provider's own (e.g. http://127.0.0.1:8000/v1)")
     command.add_argument("-o", "--output", required=True, metavar="FILE", help="the spec to write (FILE.genhrl); the record goes to FILE.generation.json")
     command.add_argument("--force", action="store_true", help="overwrite existing output files")
@@ -57,7 +59,7 @@ def generate_command(arguments: argparse.Namespace) -> int:
         arguments.provider, arguments.model or DEFAULT_MODELS[arguments.provider], arguments.base_url,
         arguments.timeout, arguments.retries, arguments.max_retry_wait, arguments.max_tokens, arguments.grammar,
     )
-    tables = _tables()
+    tables = _tables(arguments.robot)
     if isinstance(tables, str):
         return _fail(tables, EXIT_USAGE)
     started = time.monotonic()
@@ -69,21 +71,29 @@ def generate_command(arguments: argparse.Namespace) -> int:
     return _finish(generation, config, arguments, spec, time.monotonic() - started)
 
 
-def _tables():
+def _robot_ids() -> tuple[str, ...]:
+    from genhrl_dsl.robots.binding import BINDINGS
+
+    return tuple(BINDINGS)
+
+
+def _tables(robot: str):
     from genhrl_dsl.robots import RobotResolutionError, get_binding, load_tables
 
     try:
-        return load_tables(get_binding("unitree_g1"))
+        return load_tables(get_binding(robot))
     except RobotResolutionError as error:
         return f"cannot load the robot: {error}"
 
 
 def _generate(model, tables, arguments, spec: Path):
     from genhrl_dsl.llm.pipeline import Settings, generate
+    from genhrl_dsl.robots import get_binding
 
+    binding = get_binding(arguments.robot)
     settings = Settings(
-        arguments.task, spec.name, spec.parent.resolve(), repair_rounds=arguments.rounds,
-        constrain=arguments.grammar != "off",
+        arguments.task, spec.name, spec.parent.resolve(), robot_name=binding.spec_name, robot_binding=binding.id,
+        repair_rounds=arguments.rounds, constrain=arguments.grammar != "off",
     )
     return generate(model, tables, settings)
 

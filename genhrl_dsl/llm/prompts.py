@@ -20,12 +20,20 @@ PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 """`genhrl_dsl/grammar`, `specs` and `examples` link to the top-level folders (package data)."""
 GRAMMAR_PATH = PACKAGE_ROOT / "grammar" / "genhrl.lark"
 REFERENCE_PATH = PACKAGE_ROOT / "specs" / "LANGUAGE.md"
-EXAMPLE_PATHS = (
-    PACKAGE_ROOT / "specs" / "obstacle_course.genhrl",
-    PACKAGE_ROOT / "specs" / "alternate_course.genhrl",
-    PACKAGE_ROOT / "examples" / "02_walk_to_wall.genhrl",
-)
-"""Worked examples in order of preference; the first one that is not the requested task wins."""
+EXAMPLES: dict[str, tuple[Path, ...]] = {
+    "unitree_g1": (
+        PACKAGE_ROOT / "specs" / "obstacle_course.genhrl",
+        PACKAGE_ROOT / "specs" / "alternate_course.genhrl",
+        PACKAGE_ROOT / "examples" / "02_walk_to_wall.genhrl",
+    ),
+    "point_mass": (
+        PACKAGE_ROOT / "examples" / "03_two_level_reach.genhrl",
+        PACKAGE_ROOT / "examples" / "04_push_crate_point_mass.genhrl",
+        PACKAGE_ROOT / "examples" / "01_reach_point_mass.genhrl",
+    ),
+}
+"""Worked examples per robot binding, in order of preference; the first one that is not the
+requested task wins."""
 SAME_TASK_OVERLAP = 0.5
 _WORDS = re.compile(r"[a-z]+")
 _STOPWORDS = frozenset("the a an to of and then it so that into onto over past should robot can".split())
@@ -45,7 +53,7 @@ class SkillPlace:
 
 
 def system_prompt(tables: RobotTables, robot_binding: str, task: str) -> str:
-    example_path = choose_example(task)
+    example_path = choose_example(task, robot_binding)
     return "\n\n".join((
         "You write task specifications in the `.genhrl` language for hierarchical reinforcement "
         "learning on a simulated robot. You never write Python. Your output is checked by the `genhrlc` "
@@ -88,15 +96,17 @@ def catalogue_table() -> str:
     return "\n".join(f"- {c.code} {c.name} ({c.severity.value}): {c.summary}" for c in load_all() if not c.lint_only)
 
 
-def choose_example(task: str) -> Path:
-    """The first preferred example whose described task shares under half its words with `task`."""
+def choose_example(task: str, robot_binding: str) -> Path:
+    """The first preferred example of the robot whose described task shares under half its
+    words with `task`."""
     wanted = _content_words(task)
-    for path in EXAMPLE_PATHS:
+    examples = EXAMPLES[robot_binding]
+    for path in examples:
         described = _content_words(_leading_comment(path.read_text(encoding="utf-8")))
         overlap = len(wanted & described) / max(1, min(len(wanted), len(described)))
         if overlap < SAME_TASK_OVERLAP:
             return path
-    return EXAMPLE_PATHS[-1]
+    return examples[-1]
 
 
 def _leading_comment(text: str) -> str:

@@ -39,6 +39,8 @@ class RobotBinding(ValueModel):
     model_config = ConfigDict(frozen=True, extra="forbid", defer_build=True)
 
     id: str
+    spec_name: str = "robot"
+    """What specs call the robot (`robot g1 : unitree_g1`); `genhrlc generate` writes it."""
     menagerie_name: str | None = None
     xml_file: str
     bundled_asset: str | None = None
@@ -86,6 +88,7 @@ BINDINGS: dict[str, RobotBinding] = {
     # crouch or a landing stays above it, sitting or lying on the floor does not.
     "unitree_g1": RobotBinding.trusted(
         id="unitree_g1",
+        spec_name="g1",
         menagerie_name="unitree_g1",
         xml_file="scene_mjx.xml",
         root_body="pelvis",
@@ -103,6 +106,7 @@ BINDINGS: dict[str, RobotBinding] = {
     # it has no vertical or rotational freedom, hence no falls, no jumps and no turning.
     "point_mass": RobotBinding.trusted(
         id="point_mass",
+        spec_name="pm",
         bundled_asset="point_mass.xml",
         xml_file="point_mass.xml",
         root_body="mass",
