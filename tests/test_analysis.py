@@ -25,7 +25,7 @@ from genhrl_dsl.check.analysis.region import states_where
 from genhrl_dsl.check.analysis.sampling import sample, start_state
 from genhrl_dsl.check.analysis.statebox import ARENA_PADDING, space_for
 from genhrl_dsl.check.analysis.variables import Var, reads
-from genhrl_dsl.check.program import walk
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.check.types import BOOL, scalar, vec3
 from tests.conftest import requires_g1
 

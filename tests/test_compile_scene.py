@@ -401,7 +401,7 @@ def test_an_ir_naming_a_body_the_model_lacks_is_reported_at_its_expressions(yard
 
 
 def _expressions(skill: ir.Skill):
-    from genhrl_dsl.check.program import walk
+    from genhrl_dsl.check.traversal import walk
 
     for root in [term.value for term in skill.terms] + [skill.success.expr] + [f.expr for f in skill.failures]:
         yield from walk(root)

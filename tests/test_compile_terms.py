@@ -23,7 +23,7 @@ from mujoco import mjx
 from genhrl_dsl.check import check_path, ir
 from genhrl_dsl.check.analysis.evaluate import States, evaluate
 from genhrl_dsl.check.analysis.variables import contact_var, state_vars
-from genhrl_dsl.check.program import walk
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.check.types import BOOL, scalar, vec3, vector
 from genhrl_dsl.compile import build_model
 from genhrl_dsl.compile.contacts import ContactPair

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Iterator
 from pydantic import BaseModel, ConfigDict
 
 from genhrl_dsl.check import ir
-from genhrl_dsl.check.program import walk
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.compile import codes
 from genhrl_dsl.compile.contacts import ContactPair
 from genhrl_dsl.diagnostics import Diagnostic

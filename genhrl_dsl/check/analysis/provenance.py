@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from genhrl_dsl.check import ir
 from genhrl_dsl.check.analysis.variables import reads
-from genhrl_dsl.check.program import walk
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.diagnostics import Span
 from genhrl_dsl.syntax import ast
 

@@ -23,7 +23,7 @@ from genhrl_dsl.check.analysis.interval import Box, Interval
 from genhrl_dsl.check.analysis.sampling import SEED, sample
 from genhrl_dsl.check.analysis.statebox import StateSpace
 from genhrl_dsl.check.analysis.variables import Var, reads
-from genhrl_dsl.check.program import operands
+from genhrl_dsl.check.traversal import operands
 
 FIRST_DRAWS = 8
 """Uniform draws tried first (enough when the region fills most of its contracted box)."""

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 from genhrl_dsl.check import ir
 from genhrl_dsl.check.passes import hierarchy_codes as codes
-from genhrl_dsl.check.program import ProgramContext, walk
+from genhrl_dsl.check.program import ProgramContext
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.diagnostics import Applicability, Diagnostic, Edit, Fix, Label, Severity, Span
 from genhrl_dsl.syntax import ast
 

@@ -25,7 +25,8 @@ from genhrl_dsl.check.analysis.statebox import StateSpace, space_for
 from genhrl_dsl.check.analysis.variables import ROBOT_POSITIONS, VELOCITY_QUANTITIES, reads, reads_all
 from genhrl_dsl.check.passes import predicate_codes as codes
 from genhrl_dsl.check.passes.reporting import describe_state, fmt, label, structure
-from genhrl_dsl.check.program import ProgramContext, walk
+from genhrl_dsl.check.program import ProgramContext
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.check.types import BOOL
 from genhrl_dsl.diagnostics import Diagnostic
 from genhrl_dsl.syntax import ast

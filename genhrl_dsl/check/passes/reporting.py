@@ -8,7 +8,7 @@ from genhrl_dsl.check import ir
 from genhrl_dsl.check.analysis import interval as iv
 from genhrl_dsl.check.analysis.interval import Box, Interval, Truth
 from genhrl_dsl.check.analysis.variables import Var, contact_var, state_vars
-from genhrl_dsl.check.program import walk
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.diagnostics import Label, Span
 
 WITNESS_VALUES = 4

@@ -21,7 +21,8 @@ from typing import Iterator, Literal
 from genhrl_dsl.check import ir
 from genhrl_dsl.check.geometry import ObjectGeometry, Vec3
 from genhrl_dsl.check.passes import scene_codes as codes
-from genhrl_dsl.check.program import ProgramContext, walk
+from genhrl_dsl.check.program import ProgramContext
+from genhrl_dsl.check.traversal import walk
 from genhrl_dsl.check.units import UNITS
 from genhrl_dsl.diagnostics import Applicability, Diagnostic, Edit, Fix, Label, Severity, Span
 from genhrl_dsl.syntax import ast
