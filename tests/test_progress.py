@@ -190,9 +190,9 @@ def test_progress_of_a_resumed_run_rates_only_its_own_steps() -> None:
         assert progress.eta_s() is None
         clock.now += 2
         progress.update(env_steps=7_000, successes=31, success_rate=0.1)
-    assert output.getvalue().splitlines()[0] == (
+    assert output.getvalue().splitlines() == [  # the closing line is not repeated
         "flat reach: 7,000 / 10,000 env steps (70.0%) | 500 steps/s | success rate 10.0% | successes 31 | ETA 0:00:06"
-    )
+    ]
 
 
 def test_progress_on_a_terminal_draws_a_rich_bar_with_the_numbers() -> None:

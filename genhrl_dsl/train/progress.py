@@ -119,6 +119,7 @@ class Progress:
         self._clock = clock
         self._start_steps, self._start_successes = env_steps, successes
         self._started = self._last_line = clock()
+        self._last_written: str | None = None
         self._bar: RichProgress | None = None
 
     def __enter__(self) -> Progress:
@@ -134,7 +135,7 @@ class Progress:
     def __exit__(self, *exc_info) -> None:
         if self._bar is not None:
             self._bar.stop()
-        else:
+        elif self.line() != self._last_written:  # the closing line, unless the last update just wrote it
             self._write(self.line())
 
     def update(self, *, env_steps: int, successes: int, success_rate: float) -> None:
@@ -187,6 +188,7 @@ class Progress:
         stream = self.console.file or sys.stderr
         stream.write(line + "\n")
         stream.flush()
+        self._last_written = line
 
 
 class SkillReport(BaseModel):
