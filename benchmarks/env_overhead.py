@@ -65,9 +65,8 @@ def env_rollout(env: SkillEnv, steps: int):
     return jax.jit(run)
 
 
-def raw_rollout(env: SkillEnv, steps: int):
-    """The same number of `mjx.step` calls, with the same control targets, and nothing else."""
-    model, substeps = env.model, env.substeps
+def raw_rollout(model, substeps: int, steps: int):
+    """`steps` control steps of `substeps` x `mjx.step` with fixed control targets, nothing else."""
 
     def run(datas, ctrl):
         def physics(data, targets):
@@ -88,7 +87,7 @@ def sweep(build, batches: list[int], steps: int, repeats: int, skills: tuple[str
     for name in skills:
         env = SkillEnv(build_task(build.program, spec_dir=SPEC.parent, skill=name) if scoped else build, name)
         print(f"(a) {name}: {env.build.scene.model.npair} contact pairs, {env.tables.ncon} contact slots", flush=True)
-        env_run, raw_run = env_rollout(env, steps), raw_rollout(env, steps)
+        env_run, raw_run = env_rollout(env, steps), raw_rollout(env.model, env.substeps, steps)
         for batch in batches if name == SWEEP_SKILL else batches[-1:]:
             keys = jax.random.split(jax.random.PRNGKey(0), batch)
             states = jax.jit(jax.vmap(env.reset))(keys)
@@ -105,7 +104,8 @@ def sweep(build, batches: list[int], steps: int, repeats: int, skills: tuple[str
 
 
 def physics_floor(build, batches: list[int], steps: int, repeats: int) -> list[tuple]:
-    """Raw physics steps/s of the robot alone, the sweep skill's scope and the whole scene."""
+    """Raw physics steps/s of the robot alone, the sweep skill's scope and the whole scene, each
+    from the sweep skill's start states at its default control targets."""
     import mujoco
 
     from genhrl_dsl.compile.scene import robot_mjcf
@@ -122,28 +122,16 @@ def physics_floor(build, batches: list[int], steps: int, repeats: int) -> list[t
     ]
     rows = []
     for label, model, npair, env in models:
-        rows_of_constraints = mjx.make_data(model)._impl.efc_J.shape[0]
+        empty = mjx.make_data(model)
+        rows_of_constraints = empty._impl.efc_J.shape[0]
+        rollout = raw_rollout(model, env.substeps, steps)
         for batch in batches:
-            datas = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
-            if model is not env.model:
-                # The robot's joints come first in the scene's qpos/qvel; the objects follow.
-                start = mjx.make_data(model)
-                datas = jax.vmap(lambda q, v: start.replace(qpos=q, qvel=v))(
-                    datas.qpos[:, : robot_alone.nq], datas.qvel[:, : robot_alone.nv])
+            start = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch)).pipeline_state
+            # The robot's joints come first in a scene's qpos/qvel, the objects after them, so the
+            # leading entries are a state of the robot alone.
+            nq, nv = empty.qpos.shape[0], empty.qvel.shape[0]
+            datas = jax.vmap(lambda q, v: empty.replace(qpos=q, qvel=v))(start.qpos[:, :nq], start.qvel[:, :nv])
             targets = jnp.broadcast_to(env.default_ctrl, (batch, env.action_size))
-            substeps = env.substeps
-
-            def run(datas, targets, model=model, substeps=substeps):
-                def physics(data, target):
-                    data = data.replace(ctrl=target)
-                    return jax.lax.fori_loop(0, substeps, lambda _, d: mjx.step(model, d), data)
-
-                def body(carry, _):
-                    return jax.vmap(physics)(carry, targets), None
-
-                return jax.lax.scan(body, datas, None, length=steps)[0].qpos
-
-            rollout = jax.jit(run)
             jax.block_until_ready(rollout(datas, targets))
             sps = batch * steps / median_seconds(lambda: rollout(datas, targets), repeats)
             rows.append((label, npair, rows_of_constraints, batch, sps))

@@ -18,7 +18,6 @@ import time
 from pathlib import Path
 
 import jax
-import numpy as np
 
 from genhrl_dsl.check import check_path
 from genhrl_dsl.env import SkillEnv, StateBank, build_task
@@ -30,16 +29,7 @@ SPEC = Path(__file__).resolve().parents[1] / "specs" / "obstacle_course.genhrl"
 
 
 def steps_per_second(env: SkillEnv, config, devices: int, updates: int) -> float:
-    spec = PolicySpec(
-        action_kind="joints",
-        action_size=env.action_size,
-        observation_size={key: int(np.prod(shape)) for key, shape in env.observation_size.items()},
-        policy_hidden=config.policy_hidden,
-        value_hidden=config.value_hidden,
-        normalize_observations=config.normalize_observations,
-        action_distribution=config.action_distribution,
-    )
-    trainer = Trainer(env, spec, config, devices=devices)
+    trainer = Trainer(env, PolicySpec.of(env, config), config, devices=devices)
     carry = trainer.init(0)
     bank = StateBank.empty(1024, env.tables.nq, env.tables.nv)
     carry, bank, metrics = trainer.update(carry, bank)  # compiles

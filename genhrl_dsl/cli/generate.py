@@ -59,13 +59,16 @@ def generate_command(arguments: argparse.Namespace) -> int:
         arguments.provider, arguments.model or DEFAULT_MODELS[arguments.provider], arguments.base_url,
         arguments.timeout, arguments.retries, arguments.max_retry_wait, arguments.max_tokens, arguments.grammar,
     )
-    tables = _tables(arguments.robot)
+    from genhrl_dsl.robots import get_binding
+
+    binding = get_binding(arguments.robot)
+    tables = _tables(binding)
     if isinstance(tables, str):
         return _fail(tables, EXIT_USAGE)
     started = time.monotonic()
     try:
         model = connect(config)
-        generation = _generate(model, tables, arguments, spec)
+        generation = _generate(model, tables, binding, arguments, spec)
     except ProviderError as error:
         return _fail(str(error), EXIT_USAGE)
     return _finish(generation, config, arguments, spec, time.monotonic() - started)
@@ -77,20 +80,18 @@ def _robot_ids() -> tuple[str, ...]:
     return tuple(BINDINGS)
 
 
-def _tables(robot: str):
-    from genhrl_dsl.robots import RobotResolutionError, get_binding, load_tables
+def _tables(binding):
+    from genhrl_dsl.robots import RobotResolutionError, load_tables
 
     try:
-        return load_tables(get_binding(robot))
+        return load_tables(binding)
     except RobotResolutionError as error:
         return f"cannot load the robot: {error}"
 
 
-def _generate(model, tables, arguments, spec: Path):
+def _generate(model, tables, binding, arguments, spec: Path):
     from genhrl_dsl.llm.pipeline import Settings, generate
-    from genhrl_dsl.robots import get_binding
 
-    binding = get_binding(arguments.robot)
     settings = Settings(
         arguments.task, spec.name, spec.parent.resolve(), robot_name=binding.spec_name, robot_binding=binding.id,
         repair_rounds=arguments.rounds, constrain=arguments.grammar != "off",

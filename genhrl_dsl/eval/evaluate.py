@@ -51,6 +51,8 @@ class EvalResult:
     obstacles: tuple[str, ...]
     completion: dict[str, np.ndarray]
     """Method -> (seeds, obstacles) cumulative completion."""
+    env_steps: dict[str, int]
+    """Method -> the training env steps behind it."""
     table: str
     eval_json: Path
     curves: Path | None
@@ -119,7 +121,7 @@ def evaluate_run(run_dir: Path, *, seeds: int = 5, episodes: int = 64) -> EvalRe
         curves = run_dir / "curves.png"
         plot_curves(histories, curves)
     return EvalResult(
-        program=program, spec_dir=spec_dir, task=task, obstacles=obstacles, completion=completion,
+        program=program, spec_dir=spec_dir, task=task, obstacles=obstacles, completion=completion, env_steps=env_steps,
         table=format_table1(list(obstacles), completion), eval_json=eval_json, curves=curves, replay=replay,
     )
 
@@ -135,17 +137,12 @@ def evaluate_seeds(run_dir: Path, *, episodes: int = 64) -> EvalResult:
     first = results[0]
     methods = [method for method in first.completion if all(method in result.completion for result in results)]
     completion = {method: np.concatenate([result.completion[method] for result in results]) for method in methods}
-    documents = [json.loads(result.eval_json.read_text(encoding="utf-8"))["methods"] for result in results]
-    env_steps = {}
-    for method in methods:
-        steps = [document[method]["env_steps"] for document in documents]
-        if None not in steps:
-            env_steps[method] = round(float(np.mean(steps)))
+    env_steps = {method: round(float(np.mean([result.env_steps[method] for result in results]))) for method in methods}
     eval_json = run_dir / "eval.json"
     write_eval_json(eval_json, list(first.obstacles), completion, episodes_per_seed=episodes, seeds=list(range(len(folders))), env_steps=env_steps)
     return EvalResult(
         program=first.program, spec_dir=first.spec_dir, task=first.task, obstacles=first.obstacles, completion=completion,
-        table=format_table1(list(first.obstacles), completion), eval_json=eval_json, curves=first.curves, replay=first.replay,
+        env_steps=env_steps, table=format_table1(list(first.obstacles), completion), eval_json=eval_json, curves=first.curves, replay=first.replay,
         seed_files=tuple(path for result in results for path in (result.eval_json, result.curves, result.replay) if path is not None),
     )
 

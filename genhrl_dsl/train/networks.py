@@ -17,6 +17,7 @@ evaluation or a parent's option layer needs.
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Literal
 
 import jax
@@ -28,6 +29,7 @@ from brax.training.acme import running_statistics
 from brax.training.agents.ppo import networks as ppo_networks
 from flax import linen, struct
 
+from genhrl_dsl.train.config import PPOConfig
 from genhrl_dsl.train.distributions import CategoricalDistribution
 
 POLICY_OBS_KEY = "state"
@@ -47,6 +49,19 @@ class PolicySpec(pydantic.BaseModel, frozen=True):
     value_hidden: tuple[int, ...]
     normalize_observations: bool
     action_distribution: Literal["tanh_normal", "normal"] = "tanh_normal"  # joints only
+
+    @classmethod
+    def of(cls, env, config: PPOConfig, action_kind: Literal["joints", "options"] = "joints") -> PolicySpec:
+        """The networks `config` asks for, sized for `env`'s observations and actions."""
+        return cls(
+            action_kind=action_kind,
+            action_size=int(env.action_size),
+            observation_size={key: int(math.prod(shape)) for key, shape in env.observation_size.items()},
+            policy_hidden=config.policy_hidden,
+            value_hidden=config.value_hidden,
+            normalize_observations=config.normalize_observations,
+            action_distribution=config.action_distribution,
+        )
 
     @pydantic.field_validator("observation_size")
     @classmethod

@@ -135,8 +135,10 @@ class Progress:
     def __exit__(self, *exc_info) -> None:
         if self._bar is not None:
             self._bar.stop()
-        elif self.line() != self._last_written:  # the closing line, unless the last update just wrote it
-            self._write(self.line())
+            return
+        closing = self.line()
+        if closing != self._last_written:  # unless the last update just wrote it
+            self._write(closing)
 
     def update(self, *, env_steps: int, successes: int, success_rate: float) -> None:
         self.env_steps, self.successes, self.success_rate = int(env_steps), int(successes), float(success_rate)
@@ -184,11 +186,16 @@ class Progress:
         return f"{self.label}: {self.summary()}"
 
     def _write(self, line: str) -> None:
-        """Straight to the console's file: rich would wrap a non-terminal's lines at 80 columns."""
-        stream = self.console.file or sys.stderr
-        stream.write(line + "\n")
-        stream.flush()
+        write_line(self.console, line)
         self._last_written = line
+
+
+def write_line(console: Console | None, line: str) -> None:
+    """`line` straight to the console's file (None: stderr): rich would wrap a non-terminal's
+    lines at 80 columns."""
+    stream = (console.file if console is not None else None) or sys.stderr
+    stream.write(line + "\n")
+    stream.flush()
 
 
 class SkillReport(BaseModel):

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import sys
 import time
 from collections import deque
 from collections.abc import Callable
@@ -55,7 +54,7 @@ from genhrl_dsl.train.config import PPOConfig, preset
 from genhrl_dsl.train.networks import PolicyParams, PolicySpec, init_params, policy_fn
 from genhrl_dsl.train.options import Act, option_env
 from genhrl_dsl.train.ppo import Trainer
-from genhrl_dsl.train.progress import History, Progress, Report, TensorBoard, device_name
+from genhrl_dsl.train.progress import History, Progress, Report, TensorBoard, device_name, write_line
 
 RUN_FILE = "run.json"
 SEED_FOLDER = "seed-{}"
@@ -250,9 +249,10 @@ def program_digest(program: ir.Program) -> str:
     return hashlib.sha256(program.model_dump_json().encode("utf-8")).hexdigest()
 
 
-def open_workspace(source: Path, options: TrainOptions, **settings) -> Workspace:
-    """Load the program, compile its scene and claim (or reopen) the run folder; `settings` are
-    the Workspace's `stop`, `console` and `label`."""
+def open_workspace(
+    source: Path, options: TrainOptions, *, stop: Event | None = None, console: Console | None = None, label: str = "",
+) -> Workspace:
+    """Load the program, compile its scene and claim (or reopen) the run folder."""
     program, spec_dir = load_program(source)
     run_dir = Path(options.run_dir)
     if run_dir.exists() and not run_dir.is_dir():
@@ -275,7 +275,7 @@ def open_workspace(source: Path, options: TrainOptions, **settings) -> Workspace
     task = build_task(program, spec_dir=spec_dir)
     return Workspace(
         program=program, task=task, spec_dir=spec_dir, run_dir=run_dir, options=options,
-        report=Report(run_dir / "report.json"), **settings,
+        report=Report(run_dir / "report.json"), stop=stop, console=console, label=label,
     )
 
 
@@ -329,26 +329,17 @@ def train_skill(workspace: Workspace, name: str, *, flat: bool) -> SkillOutcome:
     directory = workspace.skill_dir(name, flat=flat)
     env, action_kind = workspace.training_env(name, flat=flat)
     config = workspace.ppo_config(skill, flat=flat)
-    sizes = {key: int(np.prod(shape)) for key, shape in env.observation_size.items()}
-    spec = PolicySpec(
-        action_kind=action_kind,
-        action_size=int(env.action_size),
-        observation_size=sizes,
-        policy_hidden=config.policy_hidden,
-        value_hidden=config.value_hidden,
-        normalize_observations=config.normalize_observations,
-        action_distribution=config.action_distribution,
-    )
+    spec = PolicySpec.of(env, config, action_kind)
     try:
         trainer = Trainer(env, spec, config, devices=workspace.options.devices, first_device=workspace.options.first_device)
     except ValueError as error:
         raise TrainError(f"skill `{name}`: {error}") from None
     if config.terminal_values and getattr(env, "reward_range", None) is None:
-        stream = (workspace.console or Console(stderr=True)).file or sys.stderr
-        stream.write(
+        write_line(
+            workspace.console,
             f"genhrlc: note: skill `{name}` trains without terminal values: the checker found no finite bounds for "
             "its rewards (a term without `clip` over an unbounded input, or an ir.json from before bounds); "
-            "clip its terms and compile again to value its successes and failures\n"
+            "clip its terms and compile again to value its successes and failures",
         )
     seed = (workspace.options.seed if workspace.options.seed is not None else skill.train.seed) + workspace.options.seed_offset
     target = None if flat else skill.train.target_successes  # the baseline spends the same env steps
